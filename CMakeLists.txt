@@ -39,7 +39,8 @@ if(FORAGER_BUILD_TESTS)
 endif()
 
 # Module libraries, in dependency order (ARCHITECTURE.md):
-# hal <- drivers <- estimation, perception, planning <- control <- mission
+# common <- hal <- drivers <- estimation, perception, planning <- control <- mission
+add_subdirectory(common)
 add_subdirectory(hal)
 add_subdirectory(drivers)
 add_subdirectory(estimation)

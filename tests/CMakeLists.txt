@@ -5,7 +5,7 @@
 # tests.cmake to add options (extra sources, a longer timeout) to its target.
 set(FORAGER_ALL_LIBS
     forager_mission forager_control forager_estimation forager_perception forager_planning
-    forager_drivers forager_hal_linux forager_hal_sim forager_hal_mock forager_hal)
+    forager_drivers forager_hal_linux forager_hal_sim forager_hal_mock forager_hal forager_common)
 
 add_library(forager_test_support INTERFACE)
 target_include_directories(forager_test_support INTERFACE "${PROJECT_SOURCE_DIR}")

@@ -14,7 +14,7 @@
 #include <string>
 
 #include "control/kinematics/drive_kinematics.hpp"
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::control {
 

@@ -16,7 +16,7 @@
 #include <cstdint>
 
 #include "control/control_types.hpp"
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::control {
 

@@ -25,7 +25,7 @@
 
 #include "drivers/microstrain/imu_types.hpp"
 #include "estimation/ekf/pose_history.hpp"
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::estimation {
 

@@ -24,7 +24,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::estimation {
 

@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::estimation {
 

@@ -21,7 +21,7 @@
 #include <cstdint>
 
 #include "estimation/ekf/pose_history.hpp"
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::estimation {
 

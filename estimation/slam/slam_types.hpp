@@ -18,7 +18,7 @@
 
 #include "estimation/ground/labelled_cloud.hpp"
 #include "estimation/slam/pose_graph.hpp"
-#include "hal/time.hpp"
+#include "common/time.hpp"
 
 namespace forager::estimation::slam {
 
