@@ -112,6 +112,17 @@ planning:                      # coverage planning, the paper's section 4
   robot_radius_m: 0.6          # obstacles grow by this much
   replan_period_s: 10.0        # at most one re-plan per this period
 
+recording:                     # raw streams of forager run, replayed by forager replay
+  enabled: true                # forager run --no-record turns it off
+  lidar: true                  # Velodyne UDP payloads (velodyne.pcap)
+  imu: true                    # IMU serial bytes read and written (imu.bin)
+  can: true                    # motor CAN frames received and sent (can.log, candump)
+  cameras: true                # camera frames, lossless PNG (camera/)
+  camera_decimation: 1         # record one frame in n of each camera
+  png_compression: 1           # 0 (fastest) .. 9 (smallest)
+  flush_period_s: 1.0          # a crash loses at most this much of the recording
+  max_bytes: 0                 # byte budget of the whole recording; 0: none
+
 sim:
   world: demo
   seed: 1

@@ -9,6 +9,7 @@
 #include "mission/detect_command.hpp"
 #include "mission/pcap_info_command.hpp"
 #include "mission/posegraph_command.hpp"
+#include "mission/replay_command.hpp"
 #include "mission/run_command.hpp"
 #include "mission/train_detector_command.hpp"
 
@@ -19,6 +20,9 @@ const std::vector<Subcommand>& Subcommands() {
         {"run", "run [--hal sim|linux] [--config FILE] [--set KEY=VALUE]... [options]",
          "run the rover on the static schedule (sim world or real devices)", RunHelp(),
          RunCommand},
+        {"replay", "replay RUN [-o DIR] [--quiet]",
+         "run the same stack on a run folder's raw recording; a new run folder with its report",
+         ReplayHelp(), ReplayCommand},
         {"config", "config [--config FILE] [--set KEY=VALUE]...",
          "check a configuration and print every parameter's effective value", ConfigHelp(),
          ConfigCommand},

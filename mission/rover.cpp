@@ -2,7 +2,9 @@
 
 #include <cinttypes>
 #include <cmath>
+#include <cstring>
 
+#include "drivers/recording/recorder.hpp"
 #include "mission/schedule_table.hpp"
 
 namespace forager::mission {
@@ -18,6 +20,53 @@ constexpr std::size_t kSerialChunkBytes = 4096;
 // packets arrive per 100 ms at 10 Hz, so this leaves ample room for bursts.
 constexpr int kMaxDatagramsPerRun = 1024;
 constexpr int kMaxCanEventsPerRun = 256;
+
+// FNV-1a, for the decoded-message digests.
+void Mix(std::uint64_t* h, const void* data, std::size_t size) {
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    for (std::size_t i = 0; i < size; ++i) {
+        *h ^= p[i];
+        *h *= 1099511628211ull;
+    }
+}
+template <typename T>
+void MixValue(std::uint64_t* h, const T& value) {
+    Mix(h, &value, sizeof value);
+}
+
+void DigestScan(const velodyne::Scan& scan, DecodedDigest* d) {
+    d->lidar_points += scan.size();
+    MixValue(&d->lidar, static_cast<std::uint64_t>(scan.size()));
+    MixValue(&d->lidar, static_cast<std::uint8_t>((scan.starts_at_cut ? 1 : 0) | (scan.ends_at_cut ? 2 : 0)));
+    MixValue(&d->lidar, scan.stats.packets);
+    const auto points = scan.points();
+    for (std::size_t i = 0; i < points.size(); i += 16) {
+        const velodyne::Point& p = points[i];
+        MixValue(&d->lidar, p.x_m);
+        MixValue(&d->lidar, p.y_m);
+        MixValue(&d->lidar, p.z_m);
+        MixValue(&d->lidar, p.ring);
+        MixValue(&d->lidar, p.intensity);
+    }
+}
+
+void DigestImu(const microstrain::ImuSample& s, DecodedDigest* d) {
+    MixValue(&d->imu, s.receive_time.time_since_epoch().count());
+    MixValue(&d->imu, s.device_ticks);
+    for (int i = 0; i < 3; ++i) {
+        MixValue(&d->imu, s.angular_rate_rad_s[i]);
+        MixValue(&d->imu, s.acceleration_m_s2[i]);
+    }
+    MixValue(&d->imu, s.roll_rad);
+    MixValue(&d->imu, s.pitch_rad);
+}
+
+void DigestOdometry(const motor::WheelOdometry& o, DecodedDigest* d) {
+    MixValue(&d->odometry, static_cast<std::uint64_t>(o.wheel));
+    MixValue(&d->odometry, o.time.time_since_epoch().count() / 1000);
+    MixValue(&d->odometry, o.position_rad);
+    MixValue(&d->odometry, o.velocity_rad_s);
+}
 
 bool TimedOut(const StreamHealth& s, MonotonicTime now, MonotonicTime started, double timeout_s) {
     const MonotonicTime reference = s.seen ? s.last_message : started;
@@ -147,11 +196,11 @@ void Rover::Close() {
     motors_.Stop(now);
     motors_.Update(now);
     hal::CanFrame frame;
-    while (motors_.PopFrame(&frame)) hal_->motors->Send(frame);
+    while (motors_.PopFrame(&frame)) SendCan(frame, now);
     imu_driver_.Stop();
     for (auto a = imu_driver_.Poll(now); a.kind == microstrain::SerialAction::Kind::kWrite;
          a = imu_driver_.Poll(now)) {
-        hal_->imu->Write(a.command.span());
+        WriteImu(a.command.span(), now);
     }
     for (auto& camera : hal_->cameras) camera->Stop();
     hal_->motors->Close();
@@ -188,13 +237,16 @@ void Rover::ImuRead(MonotonicTime now) {
             }
             if (r.status != hal::IoStatus::kOk || r.bytes == 0) break;
             status_.imu.bytes += r.bytes;
-            imu_driver_.OnBytes(std::span<const std::uint8_t>(serial_.data(), r.bytes), r.time,
+            const std::span<const std::uint8_t> bytes(serial_.data(), r.bytes);
+            if (recorder_) Recorded(recorder_->RecordImu(bytes, r.time));
+            imu_driver_.OnBytes(bytes, r.time,
                                 [this](const microstrain::ImuSample& sample) {
                                     ++status_.imu_samples;
                                     ++status_.imu.messages;
                                     status_.imu.last_message = sample.receive_time;
                                     status_.imu.seen = true;
                                     status_.last_imu = sample;
+                                    DigestImu(sample, &status_.digest);
                                     if (listener_) listener_->OnImuSample(sample);
                                 });
             if (r.bytes < serial_.size()) break;
@@ -211,7 +263,7 @@ void Rover::ImuRead(MonotonicTime now) {
                 imu_driver_.OnPortError(now);
                 break;
             }
-        } else if (hal_->imu->Write(a.command.span()) != hal::IoStatus::kOk) {
+        } else if (WriteImu(a.command.span(), now) != hal::IoStatus::kOk) {
             ++status_.imu.io_errors;
             imu_driver_.OnPortError(now);
             break;
@@ -230,6 +282,11 @@ void Rover::MotorIo(MonotonicTime now) {
         if (s != hal::IoStatus::kOk) {
             if (s == hal::IoStatus::kError) ++status_.motors.io_errors;
             break;
+        }
+        if (recorder_) {
+            Recorded(event.kind == hal::CanEvent::Kind::kFrame
+                         ? recorder_->RecordCan(event.frame)
+                         : recorder_->RecordCanError(event.error));
         }
         if (event.kind == hal::CanEvent::Kind::kFrame) {
             if (motors_.OnFrame(event.frame)) {
@@ -253,13 +310,13 @@ void Rover::MotorIo(MonotonicTime now) {
     motors_.Update(now);
     hal::CanFrame frame;
     while (motors_.PopFrame(&frame)) {
-        if (hal_->motors->Send(frame) != hal::IoStatus::kOk) {
+        if (SendCan(frame, now) != hal::IoStatus::kOk) {
             ++status_.motors.io_errors;
             break;
         }
     }
     while (can_out_.TryPop(&frame)) {
-        if (hal_->motors->Send(frame) != hal::IoStatus::kOk) ++status_.motors.io_errors;
+        if (SendCan(frame, now) != hal::IoStatus::kOk) ++status_.motors.io_errors;
     }
     motor::MotorEvent e;
     bool wheel_fault = false;
@@ -267,6 +324,7 @@ void Rover::MotorIo(MonotonicTime now) {
     while (motors_.PopEvent(&e)) {
         if (e.kind == motor::MotorEvent::Kind::kOdometry) {
             ++status_.odometry_messages;
+            DigestOdometry(e.odometry, &status_.digest);
             new_odometry = true;
         } else if (e.kind == motor::MotorEvent::Kind::kFault) {
             ++status_.motor_faults;
@@ -335,6 +393,10 @@ void Rover::LidarPackets(MonotonicTime now) {
             break;
         }
         const std::span<const std::uint8_t> payload(datagram_.data(), info.size);
+        if (recorder_) {
+            Recorded(recorder_->RecordLidar(payload, static_cast<std::uint16_t>(config_.lidar.data_port),
+                                            info.receive_time));
+        }
         const velodyne::Detection& d = lidar_detector_.detection();
         if (!d.decided()) {
             const velodyne::Detection& verdict = lidar_detector_.Observe(payload, info.receive_time);
@@ -357,10 +419,16 @@ void Rover::LidarPackets(MonotonicTime now) {
             ++status_.scans;
             if (scan.full_revolution()) ++status_.full_revolutions;
             status_.last_scan_points = scan.size();
+            DigestScan(scan, &status_.digest);
         }
     }
     for (int i = 0; i < 16; ++i) {
         if (hal_->lidar_position->Receive(datagram_, Duration(0), &info) != hal::IoStatus::kOk) break;
+        if (recorder_) {
+            Recorded(recorder_->RecordLidar(
+                std::span<const std::uint8_t>(datagram_.data(), info.size),
+                static_cast<std::uint16_t>(config_.lidar.position_port), info.receive_time));
+        }
         ++status_.lidar_position.messages;
         status_.lidar_position.bytes += info.size;
         status_.lidar_position.last_message = info.receive_time;
@@ -379,6 +447,11 @@ void Rover::CameraGrab(std::size_t index, MonotonicTime now) {
         h.bytes += frame.pixels.size();
         h.last_message = frame.time;
         h.seen = true;
+        // A decimated frame is left out on purpose, not a fault.
+        if (recorder_ && !recorder_->RecordCameraFrame(static_cast<int>(index), frame) &&
+            recorder_->camera_state() != drivers::recording::StreamState::kRecording) {
+            ++status_.recording_faults;
+        }
     } else if (s == hal::IoStatus::kError || s == hal::IoStatus::kClosed) {
         ++h.io_errors;
     }
@@ -420,9 +493,25 @@ void Rover::CommandZeroVelocity(MonotonicTime now) {
     motors_.Update(now);
     hal::CanFrame frame;
     while (motors_.PopFrame(&frame)) {
-        if (hal_->motors->Send(frame) != hal::IoStatus::kOk) break;
+        if (SendCan(frame, now) != hal::IoStatus::kOk) break;
     }
     ++status_.zero_velocity_commands;
+}
+
+hal::IoStatus Rover::SendCan(const hal::CanFrame& frame, MonotonicTime now) {
+    const hal::IoStatus s = hal_->motors->Send(frame);
+    if (recorder_ && s == hal::IoStatus::kOk) {
+        hal::CanFrame sent = frame;
+        sent.time = now;
+        Recorded(recorder_->RecordCan(sent, true));
+    }
+    return s;
+}
+
+hal::IoStatus Rover::WriteImu(std::span<const std::uint8_t> bytes, MonotonicTime now) {
+    const hal::IoStatus s = hal_->imu->Write(bytes);
+    if (recorder_ && s == hal::IoStatus::kOk) Recorded(recorder_->RecordImu(bytes, now, true));
+    return s;
 }
 
 void Rover::SetFault(Fault fault, bool active, const char* what) {

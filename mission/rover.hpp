@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,10 @@
 #include "hal/log.hpp"
 #include "hal/spsc_queue.hpp"
 #include "mission/config/rover_config.hpp"
+
+namespace forager::drivers::recording {
+class Recorder;
+}
 
 namespace forager::mission {
 
@@ -45,6 +50,21 @@ struct StreamHealth {
     bool seen = false;
 };
 
+// Fingerprints (FNV-1a) of what the drivers decoded, so a replay can be
+// checked against the run it replays message by message. Lidar: per
+// revolution its point count, cut flags, packet count and every 16th point's
+// coordinates, ring and intensity (not the times: pcap keeps microseconds).
+// IMU: per sample its receive time (ns), device ticks, rates, acceleration,
+// roll and pitch. Odometry: per wheel odometry event its wheel, receive time
+// in whole microseconds (candump's resolution), position and velocity.
+struct DecodedDigest {
+    static constexpr std::uint64_t kEmpty = 14695981039346656037ull;
+    std::uint64_t lidar = kEmpty;
+    std::uint64_t lidar_points = 0;  // points of every assembled revolution
+    std::uint64_t imu = kEmpty;
+    std::uint64_t odometry = kEmpty;
+};
+
 struct RoverStatus {
     StreamHealth lidar, lidar_position, imu, motors;
     std::array<StreamHealth, 3> cameras;
@@ -58,6 +78,10 @@ struct RoverStatus {
     std::uint32_t faults = 0;          // Fault bits holding now
     std::uint32_t faults_ever = 0;     // every Fault bit that held at some time
     std::uint64_t zero_velocity_commands = 0;
+    DecodedDigest digest;
+    // Raw reads the recorder did not take (write error, byte budget, stream
+    // off after a failure); the recorder's counters say which stream.
+    std::uint64_t recording_faults = 0;
 };
 
 // What the rover's device tasks hand on to the autonomy (mission/autonomy):
@@ -99,6 +123,12 @@ public:
     std::vector<std::string> CameraNames() const;
 
     void SetListener(RoverListener* listener) { listener_ = listener; }
+    // Every raw read (UDP payloads, IMU bytes read and written, CAN frames
+    // received and sent, camera frames) goes to `recorder` right after the
+    // I/O, from the task that did it. Set before BindTasks; the recorder is
+    // opened and closed by the caller and outlives the run. A refused record
+    // is counted in RoverStatus::recording_faults and never stops the rover.
+    void SetRecorder(drivers::recording::Recorder* recorder) { recorder_ = recorder; }
     // The revolution completed by the last lidar_packets run, once: valid
     // until the next lidar_packets run (tasks of the lidar group after it).
     const drivers::velodyne::Scan* TakeScan();
@@ -124,6 +154,12 @@ private:
     void StatusReport(MonotonicTime now);
     void CommandZeroVelocity(MonotonicTime now);
     void SetFault(Fault fault, bool active, const char* what);
+    // Device writes that the recorder sees too.
+    hal::IoStatus SendCan(const hal::CanFrame& frame, MonotonicTime now);
+    hal::IoStatus WriteImu(std::span<const std::uint8_t> bytes, MonotonicTime now);
+    void Recorded(bool ok) {
+        if (!ok) ++status_.recording_faults;
+    }
 
     const RoverConfig& config_;
     hal::Hal* hal_;
@@ -147,6 +183,7 @@ private:
     std::array<bool, 3> frame_fresh_{};
     bool scan_fresh_ = false;
     RoverListener* listener_ = nullptr;
+    drivers::recording::Recorder* recorder_ = nullptr;
     hal::SpscQueue<hal::CanFrame, 16> can_out_;
     std::optional<MonotonicTime> oldest_wheel_feedback_;
     bool any_wheel_fault_ = false;

@@ -208,7 +208,9 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
           << ", \"cpu_s\": " << Num(t.cpu_s, 4) << ", \"max_ms\": " << Num(t.max_ms, 3)
           << ", \"runs\": " << t.runs << ", \"deadline_misses\": " << t.deadline_misses << "}";
     }
-    j << "]\n}\n";
+    j << "]";
+    for (const auto& [key, value] : r.extra_json) j << ",\n  " << JsonString(key) << ": " << value;
+    j << "\n}\n";
     return j.str();
 }
 

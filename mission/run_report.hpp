@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -80,6 +81,9 @@ struct RunRecord {
     std::uint64_t loop_closures = 0;
     std::uint64_t replans = 0;
     std::string faults_ever;
+    // More top-level members of report.json: (key, a JSON value as text), in
+    // order (the raw recording's counters, what a replay played).
+    std::vector<std::pair<std::string, std::string>> extra_json;
     // The drivability map for the picture: CV_8UC1 (0 obstacle, 127 unknown,
     // 200 overhang, 255 free), row 0 = lowest y; origin of cell (0, 0).
     cv::Mat drivability;

@@ -76,6 +76,7 @@ Recorder::~Recorder() { Close(); }
 
 hal::Status Recorder::WriteManifest(bool complete) const {
     Manifest m;
+    for (const auto& [key, value] : config_.extra) m.values[key] = value;
     m.values["format"] = kManifestFormat;
     m.values["version"] = std::to_string(kManifestVersion);
     m.values["unix_offset_ns"] = std::to_string(unix_offset_ns_);

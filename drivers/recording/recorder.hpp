@@ -31,6 +31,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <span>
@@ -64,6 +65,10 @@ struct RecorderConfig {
     double flush_period_s = 1.0;
     std::uint64_t max_bytes = 0;  // byte budget of the whole recording; 0 = none
     std::size_t stream_buffer_bytes = 1 << 16;
+    // More manifest lines for whoever replays the recording (e.g. the HAL
+    // time the run's schedule started at); keys must not clash with the
+    // recorder's own and hold no '=' or line break.
+    std::map<std::string, std::string> extra;
 };
 
 enum class StreamState : std::uint8_t {

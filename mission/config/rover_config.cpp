@@ -142,6 +142,21 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
     s->AddDouble("planning.replan_period_s", &c->planning.replan_period_s, 0.5, 3600,
                  "at most one re-plan per this period (s)");
 
+    s->AddBool("recording.enabled", &c->recording.enabled,
+               "forager run records every raw stream into <run folder>/recording");
+    s->AddBool("recording.lidar", &c->recording.lidar, "record the Velodyne UDP payloads");
+    s->AddBool("recording.imu", &c->recording.imu, "record the IMU serial bytes");
+    s->AddBool("recording.can", &c->recording.can, "record the motor CAN frames");
+    s->AddBool("recording.cameras", &c->recording.cameras, "record the camera frames (PNG)");
+    s->AddInt("recording.camera_decimation", &c->recording.camera_decimation, 1, 1000,
+              "record one camera frame in this many of each camera");
+    s->AddInt("recording.png_compression", &c->recording.png_compression, 0, 9,
+              "PNG compression level of recorded frames (lossless)");
+    s->AddDouble("recording.flush_period_s", &c->recording.flush_period_s, 0, 60,
+                 "recorded data reaches the files at least this often (s)");
+    s->AddInt("recording.max_bytes", &c->recording.max_bytes, 0, std::int64_t{1} << 50,
+              "byte budget of the whole recording (0: none)");
+
     s->AddString("sim.world", &c->sim.world, {}, "world name (config/worlds/<name>.yaml)");
     s->AddInt("sim.seed", &c->sim.seed, 0, std::int64_t{1} << 53, "world and noise seed");
 }

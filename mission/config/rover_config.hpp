@@ -113,6 +113,20 @@ struct PlanningSection {
     double replan_period_s = 10.0; // at most one re-plan per this period
 };
 
+// The raw recording of `forager run` (<run folder>/recording/, replayed by
+// `forager replay`); drivers/recording/recorder.hpp has the file layout.
+struct RecordingSection {
+    bool enabled = true;          // forager run --no-record turns it off
+    bool lidar = true;
+    bool imu = true;
+    bool can = true;
+    bool cameras = true;
+    int camera_decimation = 1;    // record one frame in n of each camera
+    int png_compression = 1;      // 0 (fastest) .. 9 (smallest), lossless either way
+    double flush_period_s = 1.0;  // a crash loses at most this much of the recording
+    std::int64_t max_bytes = 0;   // byte budget of the whole recording; 0: none
+};
+
 struct SimSection {
     std::string world = "demo";
     std::int64_t seed = 1;
@@ -129,6 +143,7 @@ struct RoverConfig {
     SlamSection slam;
     PerceptionSection perception;
     PlanningSection planning;
+    RecordingSection recording;
     SimSection sim;
 
     RoverConfig();
