@@ -34,10 +34,18 @@ asan: setup
 
 ## fuzz: build the libFuzzer targets with clang (build/fuzz) and run each for FUZZ_SECONDS
 FUZZ_SECONDS ?= 60
+# Only `make fuzz` needs clang and its fuzzer runtime (libclang-rt, a mere
+# recommendation of clang), so they are not in scripts/debian-packages.txt.
+FUZZ_PACKAGES := clang libclang-rt-14-dev
 fuzz: setup
+	@dpkg-query -W -f='$${Status}\n' $(FUZZ_PACKAGES) 2>/dev/null \
+	    | grep -c '^install ok installed$$' | grep -qx $(words $(FUZZ_PACKAGES)) \
+	  || { sudo=$$([ "$$(id -u)" -eq 0 ] || echo sudo); $$sudo apt-get update -q \
+	       && DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -q \
+	          --no-install-recommends $(FUZZ_PACKAGES); }
 	cmake --preset fuzz -DFORAGER_DATA_DIR=$(DATA_DIR)
 	cmake --build --preset fuzz -j $(JOBS)
-	bash scripts/run-fuzzers.sh build/fuzz tests/fuzz/corpus $(FUZZ_SECONDS)
+	bash scripts/run-fuzzers.sh build/fuzz tests/fuzz/corpus $(FUZZ_SECONDS) $(DATA_DIR)
 
 setup:
 	bash scripts/setup-debian.sh
