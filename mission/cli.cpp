@@ -8,6 +8,7 @@
 #include "mission/export_dataset_command.hpp"
 #include "mission/detect_command.hpp"
 #include "mission/pcap_info_command.hpp"
+#include "mission/plan_command.hpp"
 #include "mission/posegraph_command.hpp"
 #include "mission/replay_command.hpp"
 #include "mission/run_command.hpp"
@@ -32,6 +33,9 @@ const std::vector<Subcommand>& Subcommands() {
         {"posegraph", "posegraph IN [-o OUT] [--iterations N] [--robust-width W] [--init MODE]",
          "optimise a 2-D pose-graph file (g2o or TORO); print chi-square, iterations, seconds",
          PoseGraphHelp(), PoseGraphCommand},
+        {"plan", "plan MAP --pitch-m P [--boundary FILE] -o DIR [options]",
+         "coverage plan of a map (YAML+PGM, image, GeoJSON/WKT polygon): GeoJSON, PNG, metrics",
+         PlanHelp(), PlanCommand},
         {"check-hardware", "check-hardware [--config FILE] [--set KEY=VALUE]... [--wait-s S]",
          "list what the linux backends find (lidar, IMU, CAN motors, cameras) and what is missing",
          CheckHardwareHelp(), CheckHardwareCommand},
