@@ -195,8 +195,9 @@ int ReplayCommand(const std::vector<std::string>& argv) {
     run.autonomy.expected_samples = static_cast<int>(
         manifest.GetInt("expected_samples", config.mission.expected_samples));
     if (have_truth) run.autonomy.truth = &truth;
-    // The replay stops itself once the recording has played; this only bounds it.
-    run.duration = FromSeconds(1e7);
+    // The recorded run's span; without it the replay stops itself once the
+    // recording has played, and this only bounds it.
+    run.duration = replay->recorded_duration().value_or(FromSeconds(1e7));
     const std::string recording_text = recording.string();
     run.finish = [&](const Rover&, RunRecord* record) {
         const rec::ReplayReport& r = replay->report();

@@ -103,6 +103,10 @@ std::unique_ptr<ReplayHal> ReplayHal::Open(const std::string& folder,
     } else if (const auto first = r->source_.PeekTime()) {
         r->start_ = *first;  // not a forager run's recording: start with its first event
     }
+    if (m.values.count(kScheduleEndKey) && m.values.count(kScheduleStartKey)) {
+        const Duration span(m.GetInt(kScheduleEndKey) - m.GetInt(kScheduleStartKey));
+        if (span > Duration(0)) r->recorded_duration_ = span;
+    }
     if (m.values.count("camera_index")) {
         for (int i = 0; i < rec::kMaxCameras; ++i) {
             const std::string name = m.Get("camera." + std::to_string(i) + ".name");
@@ -193,7 +197,7 @@ void ReplayHal::OnAdvance(MonotonicTime to) {
         finished_ = true;
         stop_at_ = to + options_.tail;
     }
-    if (finished_ && to >= stop_at_) sim_.hal.executor->RequestStop();
+    if (finished_ && !recorded_duration_ && to >= stop_at_) sim_.hal.executor->RequestStop();
 }
 
 }  // namespace forager::mission

@@ -16,9 +16,12 @@
 // are not replayed (they are the rover's own output); CAN error events are
 // replayed as error events (the controller state itself is not changed).
 //
-// End: once every stream has ended, the run goes on for `tail` more (the
-// rover's tasks take what the last events delivered) and the executor is
-// asked to stop.
+// End: a forager run's recording says when its schedule stopped
+// (kScheduleEndKey): the replay runs the schedule over the same span
+// (recorded_duration(), for RunLimits), so it makes the same task runs. A
+// recording without it (the run crashed, or another recorder made it) plays
+// until every stream has ended and `tail` more (the tasks take what the last
+// events delivered), then the executor is asked to stop.
 //
 // Times: the clock starts at the recorded run's schedule start (manifest
 // key kScheduleStartKey) so the task releases fall where they fell; lidar
@@ -31,6 +34,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,8 +44,10 @@
 
 namespace forager::mission {
 
-// Manifest key: HAL time (ns) at which the recorded run's schedule started.
+// Manifest keys: HAL times (ns) at which the recorded run's schedule started
+// and stopped.
 inline constexpr const char* kScheduleStartKey = "schedule_start_ns";
+inline constexpr const char* kScheduleEndKey = "schedule_end_ns";
 
 // A camera that hands out recorded frames. A frame exposed at t is available
 // from t + one frame period (the sensor is read out during the next period,
@@ -122,6 +128,8 @@ class ReplayHal {
     // True once every stream ended (the run then stops after `tail`).
     bool finished() const { return finished_; }
     MonotonicTime start_time() const { return start_; }
+    // The recorded run's schedule span; nullopt when the recording lacks it.
+    std::optional<Duration> recorded_duration() const { return recorded_duration_; }
 
   private:
     ReplayHal() = default;
@@ -135,6 +143,7 @@ class ReplayHal {
     std::vector<std::string> camera_names_;
     ReplayCounters counters_;
     MonotonicTime start_{};
+    std::optional<Duration> recorded_duration_;
     bool finished_ = false;
     MonotonicTime stop_at_{};
     std::array<std::uint8_t, 4096> sent_scratch_{};

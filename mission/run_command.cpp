@@ -322,7 +322,19 @@ int RunStack(const StackRun& run) {
     }
     rover.Close();
     hal::Status recording_closed = hal::Status::Ok();
-    if (recording) recording_closed = recorder.Close();
+    // States as they were while recording (Close turns every stream off).
+    namespace recording_ns = drivers::recording;
+    const recording_ns::RecorderState recorder_state = recorder.state();
+    const recording_ns::StreamState lidar_state = recorder.lidar_state();
+    const recording_ns::StreamState imu_state = recorder.imu_state();
+    const recording_ns::StreamState can_state = recorder.can_state();
+    const recording_ns::StreamState camera_state = recorder.camera_state();
+    if (recording) {
+        // A replay runs the schedule over the same span of time.
+        recorder.SetManifestValue(kScheduleEndKey,
+                                  std::to_string(hal->clock->Now().time_since_epoch().count()));
+        recording_closed = recorder.Close();
+    }
     if (!ran.ok()) {
         log.Log(hal::LogLevel::kError, "run", "schedule did not start: %s", ran.message().c_str());
         return kExitFailure;
@@ -351,26 +363,26 @@ int RunStack(const StackRun& run) {
     if (run.record) {
         std::ostringstream j;
         j << "{\"folder\": \"recording\", \"recorded\": " << (recording ? "true" : "false")
-          << ", \"state\": \"" << drivers::recording::ToString(recorder.state())
+          << ", \"state\": \"" << drivers::recording::ToString(recorder_state)
           << "\", \"faults\": " << st.recording_faults
           << ", \"total_bytes\": " << recorder.total_bytes()
           << ", \"open_error\": " << JsonText(recording_open_error)
           << ", \"close_error\": " << JsonText(recording_closed.ok() ? "" : recording_closed.message())
           << ",\n    \"lidar\": "
-          << StreamJson(recorder.lidar_counters(), recorder.lidar_state(), recorder.lidar_error())
+          << StreamJson(recorder.lidar_counters(), lidar_state, recorder.lidar_error())
           << ",\n    \"imu\": "
-          << StreamJson(recorder.imu_counters(), recorder.imu_state(), recorder.imu_error())
+          << StreamJson(recorder.imu_counters(), imu_state, recorder.imu_error())
           << ",\n    \"can\": "
-          << StreamJson(recorder.can_counters(), recorder.can_state(), recorder.can_error())
+          << StreamJson(recorder.can_counters(), can_state, recorder.can_error())
           << ",\n    \"camera\": "
-          << StreamJson(recorder.camera_counters(), recorder.camera_state(),
+          << StreamJson(recorder.camera_counters(), camera_state,
                         recorder.camera_error())
           << "}";
         record.extra_json.emplace_back("recording", j.str());
         if (recording) {
             std::printf("recording: %s, %.1f MB (lidar %.1f, imu %.2f, can %.2f, cameras %.1f), "
                         "%llu records refused\n",
-                        drivers::recording::ToString(recorder.state()),
+                        drivers::recording::ToString(recorder_state),
                         static_cast<double>(recorder.total_bytes()) * 1e-6,
                         static_cast<double>(recorder.lidar_counters().bytes) * 1e-6,
                         static_cast<double>(recorder.imu_counters().bytes) * 1e-6,

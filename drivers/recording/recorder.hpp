@@ -124,6 +124,12 @@ class Recorder {
     // A camera frame exactly as grabbed (raw Bayer stays raw), rows without padding.
     bool RecordCameraFrame(int camera_id, const hal::CameraFrame& frame);
 
+    // Sets (or replaces) an extra manifest line, written by Close: what is
+    // known only at the end (e.g. the time the run's schedule stopped). Call
+    // while no task records; same key rules as RecorderConfig::extra.
+    void SetManifestValue(const std::string& key, const std::string& value) {
+        config_.extra[key] = value;
+    }
     // Pushes buffered data of every stream to the files (also done on a timer).
     void Flush();
     // Flushes and closes every file; the status reports write errors of the run.
