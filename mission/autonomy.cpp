@@ -56,6 +56,10 @@ estimation::LocalMapperParams MapperParams(const RoverConfig& config) {
 
 }  // namespace
 
+estimation::slam::SpcSlamParams SlamParamsFromConfig(const RoverConfig& config) {
+    return SlamParams(config);
+}
+
 double SweepPitchFromCameras(const std::vector<drivers::camera::CameraModel>& cameras,
                              double max_detection_range_m, double overlap) {
     // Lateral extent (base y) of the ground the cameras see within the
@@ -87,7 +91,7 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
       rover_(rover),
       log_(log),
       local_mapper_(MapperParams(config)),
-      slam_(SlamParams(config)) {
+      slam_(options.slam ? *options.slam : SlamParams(config)) {
     estimation::EkfParams ekf;
     ekf.wheel_radius_m = config.motors.wheel_radius_m;
     ekf.track_width_m = config.motors.track_width_m;
@@ -210,6 +214,8 @@ void Autonomy::Ekf(MonotonicTime now) {
     }
     WheelSpeedSample w;
     while (wheel_queue_.TryPop(&w)) ekf_.UpdateWheelOdometry(w.left_rad_s, w.right_rad_s, w.time);
+    PoseCorrection c;
+    while (correction_queue_.TryPop(&c)) ekf_.CorrectPose(Iso(c.pose), c.covariance, c.time);
     ekf_.Predict(now);
     history_slot_.Write(ekf_.history());
     history_slot_camera_.Write(ekf_.history());
@@ -238,6 +244,9 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
     lidar_history_.Query(cloud.stamp, &odom);
     const estimation::slam::SlamStepResult r = slam_.MapScan(cloud, PoseOf(odom));
     if (r.keyframe_added) ++keyframes_;
+    if (slam_.params().prior_in_map_frame && r.registration_accepted) {
+        correction_queue_.TryPush({r.pose, slam_.RegistrationCovariance(), cloud.stamp});
+    }
     map_state_.map_from_odom = Iso(slam_.map_from_odom());
     map_state_.revision = slam_.map_revision();
     map_state_.valid = true;
@@ -264,6 +273,11 @@ void Autonomy::GraphOptimisation(MonotonicTime now) {
               "shift %.2f m)",
               r.summary.chi2_initial, r.summary.chi2_final, r.keyframes_regenerated,
               r.largest_vertex_shift_m);
+    if (slam_.params().prior_in_map_frame && !slam_.trajectory().empty()) {
+        // The EKF jumps with the optimised graph (a near-exact measurement).
+        correction_queue_.TryPush({slam_.pose(), 1e-8 * Eigen::Matrix3d::Identity(),
+                                   slam_.trajectory().back().stamp});
+    }
     map_state_.map_from_odom = Iso(slam_.map_from_odom());
     map_state_.revision = slam_.map_revision();
     map_slot_control_.Write(map_state_);
@@ -656,6 +670,24 @@ void Autonomy::Replanning(MonotonicTime now) {
     std::shared_ptr<const estimation::slam::DrivabilityImage> raster;
     if (drivability_slot_.Read(&raster)) latest_raster_ = raster;
     drive_status_bg_slot_.Read(&background_drive_);
+
+    if (!options_.scripted_path.empty()) {
+        if (path_revision_ == 0) {
+            published_path_ = options_.scripted_path;
+            planned_once_ = true;
+            path_revision_ = 1;
+            PathOrder order;
+            order.path = std::make_shared<const std::vector<Eigen::Vector2d>>(published_path_);
+            order.revision = path_revision_;
+            path_slot_.Write(order);
+            log_->Log(hal::LogLevel::kInfo, "planning", "scripted path: %zu waypoints, %.0f m",
+                      published_path_.size(), Length(published_path_));
+        } else if (background_drive_.coverage_path_revision == path_revision_ &&
+                   background_drive_.coverage_arrived) {
+            coverage_done_slot_.Write(true);
+        }
+        return;
+    }
 
     // Sector bookkeeping: the tracker's progress along the path we published.
     while (background_drive_.coverage_path_revision == path_revision_ && path_revision_ > 0 &&

@@ -72,7 +72,18 @@ struct AutonomyOptions {
     const GroundTruthSource* truth = nullptr;
     int expected_samples = 10;
     double sweep_pitch_m = 0.0;  // 0: from the cameras' ground footprint (SweepPitchFromCameras)
+    // Map-frame waypoints driven instead of the coverage plan (benchmarks, field tests of the
+    // estimation): published once by the replanning task; driven to its end, the area counts
+    // as covered and the mission returns home. Empty: the coverage planner decides.
+    std::vector<Eigen::Vector2d> scripted_path;
+    // Replaces the SPC-SLAM parameters the configuration gives (benchmarks: ablations, the
+    // EKF correction mode SpcSlamParams::prior_in_map_frame).
+    std::optional<estimation::slam::SpcSlamParams> slam;
 };
+
+// The SPC-SLAM parameters the configuration's slam.* section gives (the rest at the
+// estimation defaults): what Autonomy runs unless AutonomyOptions::slam replaces them.
+estimation::slam::SpcSlamParams SlamParamsFromConfig(const RoverConfig& config);
 
 // The sweep pitch from the cameras (the paper's section 5.2 trade-off): the
 // lateral width of the ground the cameras see between min and max detection
@@ -101,6 +112,10 @@ class Autonomy final : public RoverListener {
     std::string DrivabilityYaml(const std::string& pgm_name) const;
     std::string PoseGraphG2o() const;
     double sweep_pitch_m() const { return sweep_pitch_m_; }
+    // The lidar group's estimation state, for benchmarks that time its tasks: read only from
+    // the lidar group's thread (or after the schedule stopped).
+    const estimation::slam::SpcSlam& slam() const { return slam_; }
+    const estimation::LocalMapper& local_mapper() const { return local_mapper_; }
 
     // RoverListener
     void OnImuSample(const drivers::microstrain::ImuSample& sample) override;
@@ -111,6 +126,12 @@ class Autonomy final : public RoverListener {
     struct WheelSpeedSample {
         double left_rad_s = 0.0, right_rad_s = 0.0;
         MonotonicTime time{};
+    };
+    // From the lidar group to the EKF (SpcSlamParams::prior_in_map_frame): a registered pose.
+    struct PoseCorrection {
+        estimation::Pose2 pose;  // map frame = the EKF's frame in that mode
+        Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+        MonotonicTime time{};  // the scan's stamp
     };
     // From the lidar group: the map correction and map revision.
     struct MapState {
@@ -181,6 +202,7 @@ class Autonomy final : public RoverListener {
     estimation::Ekf ekf_;
     bool ekf_started_ = false;
     hal::SpscQueue<WheelSpeedSample, 64> wheel_queue_;  // control -> fast
+    hal::SpscQueue<PoseCorrection, 8> correction_queue_;  // lidar -> fast
     hal::LatestValue<estimation::PoseHistory> history_slot_;  // fast -> lidar
     hal::LatestValue<estimation::EkfState> ekf_state_slot_;   // fast -> control, mission
     hal::LatestValue<estimation::EkfState> ekf_state_slot2_;  // fast -> mission

@@ -81,24 +81,26 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& prior_o
         return result;
     }
 
-    // CC-ICP against P_GA^M / P_NGA^M of the global map (section 2.4).
-    const IcpModel& model = global_map_.Model();
-    const std::vector<ScenePoint> scene = IcpScene(scan);
-    result.icp = icp_.Register(model, scene, prior_map);
-    result.icp.residuals_m.clear();
-    const Pose2 registered = result.icp.transform;
-    const bool within_bounds =
-        Se2Distance(registered, prior_map) <= params_.max_correction_m &&
-        std::abs(WrapAngle(registered.theta_rad - prior_map.theta_rad)) <=
-            params_.max_correction_rad;
-    // Eq. 4-7 of the registered scan P-bar.
-    result.scores = ScoreScan(global_map_.Lookup(), ToMapVoxels(scan, registered),
-                              global_map_.cell_size_m(), params_.scores);
-    result.registration_accepted =
-        result.icp.valid && within_bounds && result.scores.registration_good;
+    if (params_.apply_registrations) {
+        // CC-ICP against P_GA^M / P_NGA^M of the global map (section 2.4).
+        const IcpModel& model = global_map_.Model();
+        const std::vector<ScenePoint> scene = IcpScene(scan);
+        result.icp = icp_.Register(model, scene, prior_map);
+        result.icp.residuals_m.clear();
+        const Pose2 registered = result.icp.transform;
+        const bool within_bounds =
+            Se2Distance(registered, prior_map) <= params_.max_correction_m &&
+            std::abs(WrapAngle(registered.theta_rad - prior_map.theta_rad)) <=
+                params_.max_correction_rad;
+        // Eq. 4-7 of the registered scan P-bar.
+        result.scores = ScoreScan(global_map_.Lookup(), ToMapVoxels(scan, registered),
+                                  global_map_.cell_size_m(), params_.scores);
+        result.registration_accepted =
+            result.icp.valid && within_bounds && result.scores.registration_good;
+        if (result.registration_accepted) pose = registered;
+    }
     if (result.registration_accepted) {
-        pose = registered;
-        correction_ = Se2Compose(pose, Se2Inverse(prior_odom));
+        if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose, Se2Inverse(prior_odom));
     } else {
         // The map uncertainty of an unaccepted pose says nothing; score at the prior.
         result.scores = ScoreScan(global_map_.Lookup(), ToMapVoxels(scan, pose),
@@ -134,6 +136,7 @@ void SpcSlam::RecordTrajectory(const LabelledCloud& cloud, SlamStepResult& resul
     point.relative_to_anchor = Se2Between(keyframes_.back().pose, result.pose);
     trajectory_.push_back(point);
     result.map_revision = map_revision_;
+    last_step_ = result;
 }
 
 void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_odom,
@@ -156,7 +159,8 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
     result->keyframe_added = true;
     result->keyframe_id = kf.id;
 
-    if (!keyframes_.empty()) {
+    bool linked_previous = false;
+    if (!keyframes_.empty() && params_.apply_registrations) {
         // K nearest vertices by position.
         std::vector<std::pair<double, std::size_t>> near;
         for (std::size_t i = 0; i < keyframes_.size(); ++i) {
@@ -168,7 +172,6 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
             near.resize(static_cast<std::size_t>(std::max(0, kp.k_nearest)));
         }
         const std::int64_t previous = keyframes_.back().id;
-        bool linked_previous = false;
         const std::vector<ScenePoint> scene = IcpScene(kf.scan, params_.max_edge_icp_points);
         ScoreParams edge_scores = params_.scores;
         edge_scores.epsilon_o = kp.edge_epsilon_o;
@@ -201,15 +204,15 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
                 result->loop_closed = true;
             }
         }
-        if (!linked_previous) {
-            // Keeps the graph connected: the tracked poses' relative motion.
-            PoseGraphEdge chain;
-            chain.from = previous;
-            chain.to = kf.id;
-            chain.measurement = Se2Between(keyframes_.back().pose, pose);
-            chain.information = Information(kp.chain_sigma_xy_m, kp.chain_sigma_theta_rad);
-            graph_.AddEdge(chain);
-        }
+    }
+    if (!keyframes_.empty() && !linked_previous) {
+        // Keeps the graph connected: the tracked poses' relative motion.
+        PoseGraphEdge chain;
+        chain.from = keyframes_.back().id;
+        chain.to = kf.id;
+        chain.measurement = Se2Between(keyframes_.back().pose, pose);
+        chain.information = Information(kp.chain_sigma_xy_m, kp.chain_sigma_theta_rad);
+        graph_.AddEdge(chain);
     }
     keyframes_.push_back(std::move(kf));
     if (result->loop_closed) {
@@ -225,6 +228,7 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
     const Pose2 last_before = keyframes_.back().pose;
     out.summary = graph_.Optimize(params_.graph);
     out.ran = true;
+    ++optimisations_;
     if (!out.summary.solved) return out;
     for (Keyframe& kf : keyframes_) {
         const auto it = graph_.vertices().find(kf.id);
@@ -236,7 +240,8 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
     // The current pose moves with the last keyframe it is relative to.
     const Pose2 relative = Se2Between(last_before, pose_);
     pose_ = Se2Compose(keyframes_.back().pose, relative);
-    correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
+    // With the prior in the map frame the caller moves the EKF to pose_ instead.
+    if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
     Regenerate();
     out.keyframes_regenerated = static_cast<int>(keyframes_.size());
     return out;
@@ -253,6 +258,15 @@ void SpcSlam::Regenerate() {
         drivability_.Integrate(kf.scan, kf.pose);
     }
     ++map_revision_;
+}
+
+Eigen::Matrix3d SpcSlam::RegistrationCovariance() const {
+    const double sxy = params_.registration_sigma_xy_m;
+    const double st = params_.registration_sigma_theta_rad;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    cov(0, 0) = cov(1, 1) = sxy * sxy;
+    cov(2, 2) = st * st;
+    return cov;
 }
 
 std::vector<Pose2> SpcSlam::CorrectedTrajectory() const {

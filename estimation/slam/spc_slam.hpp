@@ -24,7 +24,9 @@
 //
 // Frames: the prior is the EKF pose in its odometry frame; the map frame is
 // the odometry frame at the first revolution (the first keyframe is the
-// graph's fixed vertex). All poses returned are in the map frame.
+// graph's fixed vertex). All poses returned are in the map frame. With
+// prior_in_map_frame the prior's frame is the map frame itself (the caller's
+// EKF takes the registrations), and map_from_odom is the identity throughout.
 //
 // Time: bounded work per revolution (one CC-ICP against the global map, K
 // more at a keyframe; the scene is subsampled to max_icp_points). The graph
@@ -75,6 +77,18 @@ struct SpcSlamParams {
     int max_edge_icp_points = 700;    // the same for the K edge registrations of a keyframe
     double max_correction_m = 2.0;    // a registration may move the prior this much ...
     double max_correction_rad = 0.35;  // ... and turn it this much
+    // false: registrations are computed for nothing, the pose is the prior carried by the
+    // first correction (identity) and keyframes come only from delta_max, chained by the
+    // prior's motion, never closing a loop: wheel + IMU odometry alone (an ablation).
+    bool apply_registrations = true;
+    // true: the prior is already in the map frame (an EKF that the caller corrects with the
+    // accepted registrations, RegistrationCovariance, and the pose after an optimisation), so
+    // map_from_odom stays the identity. false: the prior is free-running odometry and
+    // map_from_odom takes each accepted registration in full.
+    bool prior_in_map_frame = false;
+    // Uncertainty of an accepted registration against the global map (1 sigma), for the EKF.
+    double registration_sigma_xy_m = 0.05;
+    double registration_sigma_theta_rad = 0.005;
 };
 
 struct Keyframe {
@@ -151,6 +165,11 @@ class SpcSlam {
     // (optimised) poses.
     std::vector<Pose2> CorrectedTrajectory() const;
     int loop_closures() const { return loop_closures_; }
+    int optimisations() const { return optimisations_; }
+    // The result of the latest MapScan.
+    const SlamStepResult& last_step() const { return last_step_; }
+    // Covariance (x, y, theta) of an accepted registration, from the params.
+    Eigen::Matrix3d RegistrationCovariance() const;
 
     // Building blocks, exposed for tests and benchmarks.
     std::vector<ScenePoint> IcpScene(const ScanCloud& scan) const;
@@ -178,6 +197,8 @@ class SpcSlam {
     double path_m_ = 0.0;
     bool optimisation_pending_ = false;
     int loop_closures_ = 0;
+    int optimisations_ = 0;
+    SlamStepResult last_step_;
     std::uint64_t map_revision_ = 0;
 };
 

@@ -5,7 +5,8 @@
 //   graph_optimisation_ms_*   OptimiseIfPending(force): optimise + regenerate,
 //                             timed after every keyframe so there are enough
 //                             samples (the rover runs it on loop closures only)
-// Written with BenchJson::Merge into bench-slam.json.
+// Written with BenchJson::Merge into bench-slam.json under "synthetic." (the
+// unprefixed keys are the whole-stack run's, tests/bench/estimation/slam_sim).
 
 #include <gtest/gtest.h>
 
@@ -67,10 +68,10 @@ TEST(SlamBench, GlobalMappingAndGraphOptimisation) {
         worst_error_m = std::max(worst_error_m, Se2Distance(slam.pose(), truth[i]));
     }
     forager::bench::BenchJson json("slam");
-    json.Set("global_mapping_ms_median", forager::bench::Median(mapping_ms));
-    json.Set("global_mapping_ms_p99", forager::bench::Percentile(mapping_ms, 0.99));
-    json.Set("graph_optimisation_ms_median", forager::bench::Median(optimisation_ms));
-    json.Set("graph_optimisation_ms_p99", forager::bench::Percentile(optimisation_ms, 0.99));
+    json.Set("synthetic.global_mapping_ms_median", forager::bench::Median(mapping_ms));
+    json.Set("synthetic.global_mapping_ms_p99", forager::bench::Percentile(mapping_ms, 0.99));
+    json.Set("synthetic.graph_optimisation_ms_median", forager::bench::Median(optimisation_ms));
+    json.Set("synthetic.graph_optimisation_ms_p99", forager::bench::Percentile(optimisation_ms, 0.99));
     json.Merge();
     std::printf("%zu revolutions (%.0f points each), %d accepted, %d keyframes, %d loop closures; "
                 "global mapping median %.2f ms p99 %.2f ms max %.2f ms; optimisation median "

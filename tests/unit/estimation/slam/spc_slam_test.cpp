@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -148,6 +149,78 @@ TEST(SpcSlamSim, LoopClosureReducesTheLoopErrorOfADriftedSquare) {
         ASSERT_LT(i, truth.size());
         EXPECT_LT(Se2Distance(kf.pose, truth[i]), 0.6) << "keyframe " << kf.id;
     }
+}
+
+TEST(SpcSlamSim, OdometryAloneKeepsThePriorAndClosesNoLoop) {
+    // Given a 30 m square driven once, with drifting odometry, and the
+    // registrations switched off (the odometry ablation)
+    const std::vector<Eigen::Vector2d> square = {{25.0, 25.0}, {55.0, 25.0}, {55.0, 55.0},
+                                                 {25.0, 55.0}, {25.0, 25.0}};
+    const hal::sim::World world = MakeForestWorld(8, 80.0, square, 3.0, 60);
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(4);
+    const std::vector<Pose2> truth = SamplePath(square, 2.0);
+    const std::vector<Pose2> odometry = DriftedOdometry(truth, 0.01, 3e-4);
+    SpcSlamParams params;
+    params.apply_registrations = false;
+    SpcSlam slam(params);
+    int forced = 0;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        const SlamStepResult r = slam.Process(SimulateScan(caster, truth[i], i, rng), odometry[i]);
+        worst = std::max(worst, Se2Distance(r.pose, truth[i]));
+        // Then every pose is the odometry's,
+        EXPECT_NEAR(r.pose.x_m, odometry[i].x_m, 1e-9);
+        EXPECT_NEAR(r.pose.y_m, odometry[i].y_m, 1e-9);
+        EXPECT_FALSE(r.loop_closed);
+        forced += r.keyframe_forced;
+    }
+    // keyframes come from the travelled distance only, chained, and nothing optimises.
+    EXPECT_GE(slam.keyframes().size(), 5u);
+    EXPECT_EQ(forced, static_cast<int>(slam.keyframes().size()) - 1);
+    EXPECT_EQ(slam.pose_graph().edges().size(), slam.keyframes().size() - 1);
+    EXPECT_EQ(slam.loop_closures(), 0);
+    EXPECT_EQ(slam.optimisations(), 0);
+    EXPECT_GT(worst, 0.3) << "the drift is left uncorrected";
+}
+
+TEST(SpcSlamSim, PriorInTheMapFrameLeavesTheCorrectionToTheCaller) {
+    // Given a straight drive whose prior is off by a growing offset, the caller
+    // taking the registered pose as the next prior (an EKF the registrations correct)
+    const std::vector<Eigen::Vector2d> path = {{20.0, 40.0}, {50.0, 40.0}};
+    const hal::sim::World world = MakeForestWorld(12, 80.0, path, 3.0, 60);
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(5);
+    const std::vector<Pose2> truth = SamplePath(path, 1.0);
+    SpcSlamParams params;
+    params.prior_in_map_frame = true;
+    SpcSlam slam(params);
+    Pose2 corrected = truth.front();
+    int accepted = 0;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        // Odometry: the true step, 3 % too long.
+        if (i > 0) {
+            const Pose2 step = Se2Between(truth[i - 1], truth[i]);
+            corrected = Se2Compose(corrected, Pose2{1.03 * step.x_m, step.y_m, step.theta_rad});
+        }
+        const SlamStepResult r = slam.Process(SimulateScan(caster, truth[i], i, rng), corrected);
+        // Then map_from_odom stays the identity: the prior already is a map pose,
+        const Pose2 c = slam.map_from_odom();
+        EXPECT_EQ(c.x_m, 0.0);
+        EXPECT_EQ(c.y_m, 0.0);
+        EXPECT_EQ(c.theta_rad, 0.0);
+        EXPECT_NEAR(r.prior_in_map.x_m, corrected.x_m, 1e-12);
+        if (r.registration_accepted) {
+            ++accepted;
+            corrected = r.pose;
+        }
+        worst = std::max(worst, Se2Distance(r.pose, truth[i]));
+    }
+    // and the registrations, fed back, keep the pose on the truth.
+    EXPECT_GT(accepted, static_cast<int>(truth.size()) * 8 / 10);
+    EXPECT_LT(worst, 0.2);
+    EXPECT_GT(slam.RegistrationCovariance()(0, 0), 0.0);
 }
 
 TEST(SpcSlamSim, DrivabilityMapShowsTreesAsOverhangAndTrunksAsObstacles) {
