@@ -218,7 +218,7 @@ TEST(Replay, CameraFramesAtADecimationReplayThroughTheCameras) {
     const fs::path dir = FreshTempDir("replay", "cameras");
     const fs::path run = dir / "run";
     const ForagerResult r = RunForager(
-        "run --config " + Config() + " --hal sim --world tiny --quiet --duration-s 1.5 "
+        "run --config " + Config() + " --hal sim --world tiny --quiet --duration-s 1 "
         "--set recording.camera_decimation=4 --out " + run.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const std::string recorded = ReadWholeFile(run / "report.json");
