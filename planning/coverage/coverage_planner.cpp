@@ -51,82 +51,29 @@ struct Node {
     int via_exit = -1;        // non-adjacent transit: the exit vertex of the sector left
 };
 
-}  // namespace
+struct SweepGraphSolution {
+    std::vector<int> order;
+    std::vector<std::vector<Node>> layers;
+    std::size_t best_entry = 0;
+    SweepChoice best_last{0, kInf};
+    double total_m = kInf;
+};
 
-double PolylineLength(const std::vector<Point>& path) {
-    double length = 0.0;
-    for (std::size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
-    return length;
-}
-
-CoveragePlanner::CoveragePlanner(CoveragePlannerConfig config) : config_(std::move(config)) {}
-
-CoveragePlan CoveragePlanner::Plan(const OccupancyGrid& map, const std::optional<Ring>& boundary,
-                                   const Point& start) const {
-    MapPolygonsConfig map_config = config_.map;
-    if (config_.envelope_loss_per_pitch2 > 0.0) {
-        map_config.envelope_max_loss_m2 =
-            config_.envelope_loss_per_pitch2 * config_.pitch_m * config_.pitch_m;
-    }
-    std::vector<PolygonWithHoles> regions = FreeSpacePolygons(map, map_config, boundary);
-    if (regions.empty()) return {};
-    std::size_t chosen = regions.size();
-    double nearest_m = kInf;
-    for (std::size_t i = 0; i < regions.size(); ++i) {
-        if (Contains(regions[i], start)) {
-            chosen = i;
-            break;
-        }
-        const double dist = DistanceToRing(regions[i].outer, start);
-        if (dist < nearest_m) {
-            nearest_m = dist;
-            chosen = i;
-        }
-    }
-    CoveragePlan plan = Plan(regions[chosen], start);
-    for (std::size_t i = 0; i < regions.size(); ++i) {
-        if (i != chosen) plan.unreachable_area_m2 += Area(regions[i]);
-    }
-    plan.free_space = std::move(regions);
-    return plan;
-}
-
-CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Point& start) const {
-    CoveragePlan plan;
-    plan.region = Oriented(free_space);
-    plan.free_area_m2 = Area(plan.region);
-    plan.lower_bound_m = CoverageLowerBound(plan.free_area_m2, config_.pitch_m);
-    if (plan.region.outer.size() < 3 || !(plan.free_area_m2 > 0.0)) return plan;
-
-    // 4.3: convex sectors.
-    plan.decomposition = GreedyCutDecompose(plan.region, config_.decomposition);
-    const Decomposition& d = plan.decomposition;
-    const int ns = static_cast<int>(d.sectors.size());
-    if (ns == 0) return plan;
-
-    // 4.5: sector order over the augmented metric closure.
-    const SectorGraph graph = BuildSectorGraph(d);
-    const Eigen::MatrixXd closure = AugmentedMetricClosure(d, graph);
-    const int first = StartSector(d, start);
-    plan.order = SolveHamiltonianPath(closure.unaryExpr([](double c) {
-        return std::isfinite(c) ? c : 1e12;  // unreachable pairs: last resort only
-    }),
-                                      first, config_.order);
-
-    // 4.6: candidate sweeps per sector.
-    std::vector<std::vector<SweepPattern>> patterns(static_cast<std::size_t>(ns));
-    for (int s = 0; s < ns; ++s) {
-        patterns[static_cast<std::size_t>(s)] =
-            CandidateSweeps(d.ConvexSectorRing(static_cast<std::size_t>(s)), config_.pitch_m);
-    }
+// Shortest path over G_a for one sector order, layer by layer: layers[i] holds the entry nodes
+// of order[i].
+SweepGraphSolution SolveSweepGraph(const Decomposition& d, const SectorGraph& graph,
+                                   const std::vector<std::vector<SweepPattern>>& patterns,
+                                   const std::vector<int>& order, const Point& start) {
+    SweepGraphSolution solution;
+    solution.order = order;
+    const int ns = static_cast<int>(order.size());
     auto vertex_point = [&](int v) { return d.vertices[static_cast<std::size_t>(v)]; };
-
-    // Shortest path over G_a, layer by layer. layers[i] holds the entry nodes of order[i].
-    std::vector<std::vector<Node>> layers(static_cast<std::size_t>(ns));
+    auto& layers = solution.layers;
+    layers.assign(static_cast<std::size_t>(ns), {});
     layers[0].push_back({start, -1, 0.0, -1, 0, -1});
     for (int i = 0; i + 1 < ns; ++i) {
-        const int s = plan.order[static_cast<std::size_t>(i)];
-        const int t = plan.order[static_cast<std::size_t>(i + 1)];
+        const int s = order[static_cast<std::size_t>(i)];
+        const int t = order[static_cast<std::size_t>(i + 1)];
         const auto& here = layers[static_cast<std::size_t>(i)];
         const auto& sweeps = patterns[static_cast<std::size_t>(s)];
         auto& next = layers[static_cast<std::size_t>(i + 1)];
@@ -197,7 +144,7 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
         }
     }
     // The last sector ends wherever its sweep ends.
-    const int last = plan.order.back();
+    const int last = order.back();
     const auto& tail = layers.back();
     std::size_t best_entry = 0;
     SweepChoice best_last{0, kInf};
@@ -211,6 +158,121 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
             best_last = c;
         }
     }
+    solution.best_entry = best_entry;
+    solution.best_last = best_last;
+    solution.total_m = best_total;
+    return solution;
+}
+
+}  // namespace
+
+double PolylineLength(const std::vector<Point>& path) {
+    double length = 0.0;
+    for (std::size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+    return length;
+}
+
+CoveragePlanner::CoveragePlanner(CoveragePlannerConfig config) : config_(std::move(config)) {}
+
+CoveragePlan CoveragePlanner::Plan(const OccupancyGrid& map, const std::optional<Ring>& boundary,
+                                   const Point& start) const {
+    MapPolygonsConfig map_config = config_.map;
+    if (config_.envelope_loss_per_pitch2 > 0.0) {
+        map_config.envelope_max_loss_m2 =
+            config_.envelope_loss_per_pitch2 * config_.pitch_m * config_.pitch_m;
+    }
+    map_config.simplify_tolerance_m = std::max(map_config.simplify_tolerance_m,
+                                               config_.simplify_per_pitch * config_.pitch_m);
+    std::vector<PolygonWithHoles> regions = FreeSpacePolygons(map, map_config, boundary);
+    if (regions.empty()) return {};
+    std::size_t chosen = regions.size();
+    double nearest_m = kInf;
+    for (std::size_t i = 0; i < regions.size(); ++i) {
+        if (Contains(regions[i], start)) {
+            chosen = i;
+            break;
+        }
+        const double dist = DistanceToRing(regions[i].outer, start);
+        if (dist < nearest_m) {
+            nearest_m = dist;
+            chosen = i;
+        }
+    }
+    CoveragePlan plan = Plan(regions[chosen], start);
+    for (std::size_t i = 0; i < regions.size(); ++i) {
+        if (i != chosen) plan.unreachable_area_m2 += Area(regions[i]);
+    }
+    plan.free_space = std::move(regions);
+    return plan;
+}
+
+CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Point& start) const {
+    CoveragePlan plan;
+    plan.region = Oriented(free_space);
+    plan.free_area_m2 = Area(plan.region);
+    plan.lower_bound_m = CoverageLowerBound(plan.free_area_m2, config_.pitch_m);
+    if (plan.region.outer.size() < 3 || !(plan.free_area_m2 > 0.0)) return plan;
+
+    // 4.3: convex sectors.
+    plan.decomposition = GreedyCutDecompose(plan.region, config_.decomposition);
+    const Decomposition& d = plan.decomposition;
+    const int ns = static_cast<int>(d.sectors.size());
+    if (ns == 0) return plan;
+
+    // 4.5: sector order over the augmented metric closure.
+    const SectorGraph graph = BuildSectorGraph(d);
+    const Eigen::MatrixXd closure = AugmentedMetricClosure(d, graph);
+    const int first = StartSector(d, start);
+    plan.order = SolveHamiltonianPath(closure.unaryExpr([](double c) {
+        return std::isfinite(c) ? c : 1e12;  // unreachable pairs: last resort only
+    }),
+                                      first, config_.order);
+
+    // 4.6: candidate sweeps per sector.
+    std::vector<std::vector<SweepPattern>> patterns(static_cast<std::size_t>(ns));
+    for (int s = 0; s < ns; ++s) {
+        patterns[static_cast<std::size_t>(s)] =
+            CandidateSweeps(d.ConvexSectorRing(static_cast<std::size_t>(s)), config_.pitch_m);
+    }
+    std::vector<Point> centroids(static_cast<std::size_t>(ns), Point::Zero());
+    for (int s = 0; s < ns; ++s) {
+        const Ring ring = d.SectorRing(static_cast<std::size_t>(s));
+        for (const Point& p : ring) centroids[static_cast<std::size_t>(s)] += p;
+        centroids[static_cast<std::size_t>(s)] /= static_cast<double>(ring.size());
+    }
+    auto vertex_point = [&](int v) { return d.vertices[static_cast<std::size_t>(v)]; };
+
+    // Sector orders: the paper's (eq. 17 costs) and, as candidates, the same Hamiltonian path
+    // problem with the centroid distance between adjacent sectors breaking eq. 17's ties
+    // (every order through adjacent sectors costs 0 there, whatever the sweeps then need);
+    // the order whose sweep-graph path (below) is shortest is kept.
+    SweepGraphSolution best;
+    for (int candidate = 0; candidate < std::max(1, config_.order_candidates); ++candidate) {
+        std::vector<int> order = plan.order;
+        if (candidate > 0) {
+            constexpr double kWeights[] = {1.0, 0.3, 3.0};
+            const double weight = kWeights[(candidate - 1) % 3];
+            Eigen::MatrixXd tie_broken =
+                closure.unaryExpr([](double c) { return std::isfinite(c) ? c : 1e12; });
+            for (int a = 0; a < ns; ++a) {
+                for (int b = 0; b < ns; ++b) {
+                    if (a == b) continue;
+                    tie_broken(a, b) += weight * (centroids[static_cast<std::size_t>(a)] -
+                                                  centroids[static_cast<std::size_t>(b)])
+                                                     .norm();
+                }
+            }
+            TspConfig tsp = config_.order;
+            tsp.seed = config_.order.seed + static_cast<std::uint32_t>(candidate);
+            order = SolveHamiltonianPath(tie_broken, first, tsp);
+        }
+        SweepGraphSolution solution = SolveSweepGraph(d, graph, patterns, order, start);
+        if (solution.total_m < best.total_m) best = std::move(solution);
+    }
+    plan.order = best.order;
+    const auto& layers = best.layers;
+    const std::size_t best_entry = best.best_entry;
+    const SweepChoice best_last = best.best_last;
 
     // Back-track the chosen entry node per sector.
     std::vector<int> entry(static_cast<std::size_t>(ns), 0);

@@ -5,7 +5,10 @@
 //   1. map pre-processing (4.2): FreeSpacePolygons(), robot radius dilation, RDP;
 //   2. decomposition (4.3): GreedyCutDecompose();
 //   3. inter-sector order (4.5): sector graph G_s, vertex graph G_v, augmented metric closure
-//      (eq. 17), Hamiltonian path from the robot's sector (Lin-Kernighan-style heuristic);
+//      (eq. 17), Hamiltonian path from the robot's sector (Lin-Kernighan-style heuristic).
+//      Eq. 17 prices every step between adjacent sectors at 0, so many orders tie whatever
+//      their sweeps then cost; a few more orders with centroid distances breaking the ties
+//      are tried and the one whose step-4 path is shortest is kept;
 //   4. intra-sector optimisation (4.6): per sector the candidate zig-zag sweeps (orientation
 //      from its edge directions); the entry/exit vertices come from a shortest path over the
 //      sweep graph G_a, whose layers are the vertices shared by consecutive sectors. Where two
@@ -35,12 +38,22 @@ namespace forager::planning {
 struct CoveragePlannerConfig {
     double pitch_m = 6.0;  // sweep line spacing at most this: the camera footprint diameter
     MapPolygonsConfig map;
-    // When > 0, grid planning envelopes reflex structures (envelope.hpp) giving up at most this
+    // MapPolygonsConfig::simplify_tolerance_m is the least RDP tolerance (see
+    // simplify_per_pitch). When > 0, grid planning envelopes reflex structures (envelope.hpp) giving up at most this
     // times pitch^2 of free area each, overriding map.envelope_max_loss_m2: what the footprint
     // can be expected to cover scales with its size.
     double envelope_loss_per_pitch2 = 0.03;
+    // When > 0, grid planning simplifies borders (RDP) with at least this times pitch as the
+    // tolerance: the paper's premise for RDP ("the sensor footprint of the robot will cover any
+    // small areas no longer present due to smoothing") scales with the footprint, and every
+    // border wiggle that survives costs an NCV, a cut and usually a sector.
+    double simplify_per_pitch = 1.0 / 6.0;
     GreedyCutConfig decomposition;
     TspConfig order;
+    // Sector orders tried: the paper's (eq. 17) plus this many minus one with the distance
+    // between sector centroids added to break eq. 17's ties; the one whose sweep-graph path is
+    // shortest is planned. 1 = the paper's order only.
+    int order_candidates = 4;
 };
 
 struct SectorVisit {

@@ -433,9 +433,86 @@ SectorBounds SectorCountBounds(std::size_t ncv, std::size_t holes) {
     return {r / 2.0 - h + 1.0, r - h + 1.0};
 }
 
+namespace {
+
+// The union of two sectors across their shared edge a -> b (in `first`; b -> a in `second`),
+// clockwise like both; empty when they do not share that edge.
+std::vector<int> MergeAcross(const std::vector<int>& first, const std::vector<int>& second,
+                             int a, int b) {
+    const std::size_t n1 = first.size(), n2 = second.size();
+    std::size_t i1 = n1, i2 = n2;
+    for (std::size_t i = 0; i < n1; ++i) {
+        if (first[i] == a && first[(i + 1) % n1] == b) i1 = i;
+    }
+    for (std::size_t i = 0; i < n2; ++i) {
+        if (second[i] == b && second[(i + 1) % n2] == a) i2 = i;
+    }
+    if (i1 == n1 || i2 == n2) return {};
+    std::vector<int> merged;
+    // first from b around to a, then second from a around to b, without repeating a and b.
+    for (std::size_t k = 1; k <= n1; ++k) merged.push_back(first[(i1 + k) % n1]);
+    for (std::size_t k = 2; k < n2; ++k) merged.push_back(second[(i2 + k) % n2]);
+    return merged;
+}
+
+// Hertel-Mehlhorn: drops cuts whose two sectors have a convex union, longest cuts first (a
+// long cut makes the worse slivers).
+void RemoveInessentialCuts(Decomposition& d, double angle_tolerance_rad) {
+    std::vector<std::size_t> by_length(d.cuts.size());
+    for (std::size_t i = 0; i < by_length.size(); ++i) by_length[i] = i;
+    auto length = [&](std::size_t c) {
+        return (d.vertices[static_cast<std::size_t>(d.cuts[c].from)] -
+                d.vertices[static_cast<std::size_t>(d.cuts[c].to)])
+            .norm();
+    };
+    std::sort(by_length.begin(), by_length.end(),
+              [&](std::size_t x, std::size_t y) { return length(x) > length(y); });
+    std::vector<std::uint8_t> removed(d.cuts.size(), 0);
+    std::vector<std::uint8_t> alive(d.sectors.size(), 1);
+    for (std::size_t c : by_length) {
+        const int u = d.cuts[c].from;
+        const int v = d.cuts[c].to;
+        // The two sectors on either side: one holds u -> v, the other v -> u.
+        std::size_t su = d.sectors.size(), sv = d.sectors.size();
+        for (std::size_t s = 0; s < d.sectors.size(); ++s) {
+            if (!alive[s]) continue;
+            const auto& ring = d.sectors[s];
+            for (std::size_t i = 0; i < ring.size(); ++i) {
+                const int x = ring[i];
+                const int y = ring[(i + 1) % ring.size()];
+                if (x == u && y == v) su = s;
+                if (x == v && y == u) sv = s;
+            }
+        }
+        if (su == d.sectors.size() || sv == d.sectors.size() || su == sv) continue;
+        std::vector<int> merged = MergeAcross(d.sectors[su], d.sectors[sv], u, v);
+        if (merged.size() < 3) continue;
+        Ring ring;
+        for (int w : merged) ring.push_back(d.vertices[static_cast<std::size_t>(w)]);
+        if (!IsConvex(ring, angle_tolerance_rad)) continue;
+        d.sectors[su] = std::move(merged);
+        alive[sv] = 0;
+        removed[c] = 1;
+    }
+    std::vector<std::vector<int>> sectors;
+    for (std::size_t s = 0; s < d.sectors.size(); ++s) {
+        if (alive[s]) sectors.push_back(std::move(d.sectors[s]));
+    }
+    d.sectors = std::move(sectors);
+    std::vector<Cut> cuts;
+    for (std::size_t c = 0; c < d.cuts.size(); ++c) {
+        if (!removed[c]) cuts.push_back(d.cuts[c]);
+    }
+    d.cuts = std::move(cuts);
+}
+
+}  // namespace
+
 Decomposition GreedyCutDecompose(const PolygonWithHoles& polygon, const GreedyCutConfig& config) {
     GreedyCutter cutter(polygon, config);
-    return cutter.Run();
+    Decomposition d = cutter.Run();
+    if (config.remove_inessential_cuts) RemoveInessentialCuts(d, config.angle_tolerance_rad);
+    return d;
 }
 
 }  // namespace forager::planning

@@ -11,6 +11,9 @@
 // angles of at most pi on both of its sides. The sectors are traced from the union of boundary and
 // cut edges by taking, at every vertex, the tightest convex turn.
 //
+// Finally cuts that separate two sectors whose union is convex are removed (see
+// GreedyCutConfig::remove_inessential_cuts).
+//
 // Result: convex sectors that tile the free space exactly; their number satisfies eq. 16.
 // Pure function: no I/O. Cost: O(R^2 E) for R NCVs and E edges in the worst case.
 
@@ -32,6 +35,11 @@ struct GreedyCutConfig {
     // far-apart NCVs are not joined by a long cut that slices the space into slivers.
     // Infinity: any matching cut, as in the plain greedy algorithm.
     double matching_length_factor = 1.0;
+    // After the cuts, remove every cut whose two sectors form a convex union (Hertel and
+    // Mehlhorn 1983): the greedy single cuts at a vertex that already has a matching cut, or
+    // two cuts from one NCV, often leave one of them inessential. The tiling stays exact and
+    // convex with fewer sectors (each sector costs a partly used sweep line and a transit).
+    bool remove_inessential_cuts = true;
 };
 
 struct Cut {

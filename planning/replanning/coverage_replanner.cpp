@@ -61,6 +61,8 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
     if (config_.planner.envelope_loss_per_pitch2 > 0.0) {
         map_config.envelope_max_loss_m2 = config_.planner.envelope_loss_per_pitch2 * pitch * pitch;
     }
+    map_config.simplify_tolerance_m = std::max(map_config.simplify_tolerance_m,
+                                               config_.planner.simplify_per_pitch * pitch);
     const OccupancyGrid cspace = ConfigurationSpace(map, map_config, boundary);
 
     // Block out the swept sectors and the one in progress, shrunk so rounding never blocks

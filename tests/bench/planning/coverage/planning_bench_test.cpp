@@ -27,6 +27,7 @@
 #include "planning/coverage/coverage_check.hpp"
 #include "planning/coverage/coverage_planner.hpp"
 #include "planning/coverage/plan_export.hpp"
+#include "planning/coverage/plan_metrics.hpp"
 #include "tests/bench/bench_json.hpp"
 
 namespace forager::planning {
@@ -58,30 +59,6 @@ CoveragePlan PlanMap(const BenchMap& map, const CoveragePlannerConfig& config) {
     return planner.Plan(map.grid, std::nullopt, map.start);
 }
 
-// The connected free cells around `start` (or the free cell nearest to it).
-OccupancyGrid StartComponent(OccupancyGrid cspace, const Point& start) {
-    const Point cell = (start - cspace.origin_m) / cspace.resolution_m;
-    cv::Point seed(static_cast<int>(std::floor(cell.x())), static_cast<int>(std::floor(cell.y())));
-    if (seed.x < 0 || seed.y < 0 || seed.x >= cspace.free.cols || seed.y >= cspace.free.rows ||
-        cspace.free.at<std::uint8_t>(seed) == 0) {
-        std::vector<cv::Point> free_cells;
-        cv::findNonZero(cspace.free, free_cells);
-        double best = 1e300;
-        for (const cv::Point& p : free_cells) {
-            const double d = cv::norm(p - seed);
-            if (d < best) {
-                best = d;
-                seed = p;
-            }
-        }
-    }
-    cv::Mat mask = cv::Mat::zeros(cspace.free.rows + 2, cspace.free.cols + 2, CV_8UC1);
-    cv::floodFill(cspace.free, mask, seed, cv::Scalar(255), nullptr, cv::Scalar(0), cv::Scalar(0),
-                  8 | cv::FLOODFILL_MASK_ONLY | (255 << 8));
-    cspace.free = mask(cv::Rect(1, 1, cspace.free.cols, cspace.free.rows)).clone();
-    return cspace;
-}
-
 std::string PitchKey(double pitch) {
     std::ostringstream s;
     s << "p" << pitch;
@@ -102,49 +79,30 @@ void Measure(const BenchMap& map, double pitch, int repetitions = 3) {
         times.push_back(Seconds(t0, Clock::now()));
     }
     ASSERT_TRUE(plan.ok);
-    const ArkinPlan arkin = ArkinZigZag(plan.region, pitch, map.start);
-    const ArkinPlan arkin_minimal =
-        ArkinZigZag(plan.region, pitch, map.start, ArkinAugmentation::kMinimal);
-    ASSERT_TRUE(arkin.ok);
-    // Coverage is checked against the free configuration space as rasterised, before border
-    // tracing, RDP and envelopes (the region of the robot's start), so simplification losses
-    // count against the planner; polygon maps are checked against their polygon.
-    const double cell = std::clamp(pitch / 10.0, 0.05, 0.25);
-    CoverageReport ours, theirs;
-    const CoverageReport ours_region =
-        CheckCoverage({plan.region}, plan.waypoints, 0.5 * pitch, cell);
-    if (map.polygon) {
-        ours = ours_region;
-        theirs = CheckCoverage({plan.region}, arkin.waypoints, 0.5 * pitch, cell);
-    } else {
-        const OccupancyGrid cspace =
-            StartComponent(ConfigurationSpace(map.grid, config.map), map.start);
-        ours = CheckCoverage(cspace, plan.waypoints, 0.5 * pitch);
-        theirs = CheckCoverage(cspace, arkin.waypoints, 0.5 * pitch);
-    }
+    // The same metrics `forager plan` writes (plan_metrics.hpp): coverage against the free
+    // configuration space as rasterised for grid maps, against the polygon for polygon maps.
+    const PlanMetrics m =
+        EvaluatePlan(plan, config, map.polygon ? nullptr : &map.grid, std::nullopt, map.start);
     const std::string key = map.name + "." + PitchKey(pitch) + ".";
     auto& json = Json();
-    json.Set(key + "path_m", plan.length_m);
-    json.Set(key + "lower_bound_m", plan.lower_bound_m);
-    json.Set(key + "arkin_m", arkin.length_m);
-    json.Set(key + "arkin_minimal_m", arkin_minimal.length_m);
-    json.Set(key + "improvement_vs_arkin_pct", 100.0 * (1.0 - plan.length_m / arkin.length_m));
-    json.Set(key + "sectors", static_cast<double>(plan.decomposition.sectors.size()));
-    json.Set(key + "ncv", static_cast<double>(plan.decomposition.ncv));
-    json.Set(key + "coverage_pct", 100.0 * ours.covered_fraction);
-    json.Set(key + "arkin_coverage_pct", 100.0 * theirs.covered_fraction);
+    json.Set(key + "path_m", m.path_m);
+    json.Set(key + "lower_bound_m", m.lower_bound_m);
+    json.Set(key + "arkin_m", m.arkin_m);
+    json.Set(key + "arkin_minimal_m", m.arkin_minimal_m);
+    json.Set(key + "improvement_vs_arkin_pct", m.improvement_vs_arkin_pct);
+    json.Set(key + "sectors", m.sectors);
+    json.Set(key + "ncv", m.ncv);
+    json.Set(key + "coverage_pct", m.coverage_pct);
+    json.Set(key + "arkin_coverage_pct", m.arkin_coverage_pct);
     json.Set(key + "plan_s", bench::Median(times));
     std::printf(
-        "%-10s %-4s free %7.0f m2 (unplanned %5.0f) sectors %4zu ncv %4zu path %7.0f "
-        "lb %7.0f arkin %7.0f (min %7.0f) impr %5.1f %% cov %6.2f (region %6.2f) / "
-        "%6.2f %% %.3f s\n",
-        map.name.c_str(), PitchKey(pitch).c_str(), plan.free_area_m2, plan.unreachable_area_m2,
-        plan.decomposition.sectors.size(), plan.decomposition.ncv, plan.length_m,
-        plan.lower_bound_m, arkin.length_m, arkin_minimal.length_m,
-        100.0 * (1.0 - plan.length_m / arkin.length_m), 100.0 * ours.covered_fraction,
-        100.0 * ours_region.covered_fraction, 100.0 * theirs.covered_fraction,
+        "%-10s %-4s free %7.0f m2 (unplanned %5.0f) sectors %4.0f ncv %4.0f path %7.0f "
+        "lb %7.0f (x%.2f) arkin %7.0f (min %7.0f) impr %5.1f %% cov %6.2f / %6.2f %% %.3f s\n",
+        map.name.c_str(), PitchKey(pitch).c_str(), m.free_area_m2, m.unreachable_area_m2,
+        m.sectors, m.ncv, m.path_m, m.lower_bound_m, m.path_m / m.lower_bound_m, m.arkin_m,
+        m.arkin_minimal_m, m.improvement_vs_arkin_pct, m.coverage_pct, m.arkin_coverage_pct,
         bench::Median(times));
-    EXPECT_GE(ours.covered_fraction, 0.995);
+    EXPECT_GE(m.coverage_pct, 99.5);
     // Pictures on request, for looking at the plans.
     if (const char* dir = std::getenv("FORAGER_BENCH_IMAGES"); dir && *dir) {
         std::filesystem::create_directories(dir);
@@ -362,14 +320,24 @@ void Scaling() {
     }
 }
 
+// FORAGER_BENCH_PLANNING_ONLY=rectangle,nsrrc,... runs only those parts (rectangle, figure24,
+// nsrrc, real, scaling) and then writes no file, for looking at one map while changing the
+// planner.
+bool Selected(const std::string& part) {
+    const char* only = std::getenv("FORAGER_BENCH_PLANNING_ONLY");
+    if (!only || !*only) return true;
+    return ("," + std::string(only) + ",").find("," + part + ",") != std::string::npos;
+}
+
 // One test, so that ctest (one process per test) writes one complete file.
 TEST(PlanningBench, AllMaps) {
-    RectangleWorld();
-    Figure24();
-    NsrrcWorld();
-    RealMaps();
-    Scaling();
-    Json().Write();
+    if (Selected("rectangle")) RectangleWorld();
+    if (Selected("figure24")) Figure24();
+    if (Selected("nsrrc")) NsrrcWorld();
+    if (Selected("real")) RealMaps();
+    if (Selected("scaling")) Scaling();
+    const char* only = std::getenv("FORAGER_BENCH_PLANNING_ONLY");
+    if (!only || !*only) Json().Write();
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -142,6 +144,28 @@ TEST(CoveragePlanner, RandomPolygonsAreCoveredAtSeveralPitches) {
     }
 }
 
+TEST(CoveragePlanner, TieBrokenSectorOrdersNeverLengthenThePath) {
+    // Given random fields, when more sector orders are tried, then the path planned is never
+    // longer than with the paper's order alone (that order is always among the candidates),
+    // and it still covers everything.
+    double paper_total = 0.0, chosen_total = 0.0;
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+        const PolygonWithHoles p = testing_support::RandomPolygonWithHoles(seed, 6, 60.0);
+        CoveragePlannerConfig config;
+        config.pitch_m = 3.0;
+        config.order_candidates = 1;
+        const CoveragePlan paper = CoveragePlanner(config).Plan(p, p.outer[0] * 0.5);
+        config.order_candidates = 4;
+        const CoveragePlan chosen = CoveragePlanner(config).Plan(p, p.outer[0] * 0.5);
+        ASSERT_TRUE(paper.ok && chosen.ok);
+        EXPECT_LE(chosen.length_m, paper.length_m + 1e-3) << "seed " << seed;
+        EXPECT_GE(CoverageOf(chosen, 3.0), 0.995) << "seed " << seed;
+        paper_total += paper.length_m;
+        chosen_total += chosen.length_m;
+    }
+    std::printf("paper's order %.0f m, best of 4 orders %.0f m\n", paper_total, chosen_total);
+}
+
 TEST(CoveragePlanner, GridMapPlansTheRobotsRegionAndReportsTheRest) {
     // Two rooms with no passage: the robot is in the left one.
     OccupancyGrid grid;
@@ -178,10 +202,12 @@ TEST(CoveragePlanner, RealIndoorMapsAreCovered) {
         config.pitch_m = 1.0;
         config.map.robot_radius_m = 0.3;
         config.map.simplify_tolerance_m = 0.1;
-        // The planner's envelope budget scales with the pitch.
+        // The planner's envelope budget and RDP tolerance scale with the pitch.
         MapPolygonsConfig traced = config.map;
         traced.envelope_max_loss_m2 =
             config.envelope_loss_per_pitch2 * config.pitch_m * config.pitch_m;
+        traced.simplify_tolerance_m =
+            std::max(traced.simplify_tolerance_m, config.simplify_per_pitch * config.pitch_m);
         const auto regions = FreeSpacePolygons(grid, traced);
         ASSERT_FALSE(regions.empty());
         const CoveragePlan plan =
