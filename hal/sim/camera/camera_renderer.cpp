@@ -188,12 +188,10 @@ bool CameraRenderer::RenderFromCamera(const Eigen::Isometry3d& world_from_camera
         node_q_.resize(static_cast<std::size_t>(node_cols_) * node_rows_);
         node_sun_.resize(node_q_.size());
         node_reach_.resize(static_cast<std::size_t>(node_cols_));
-        column_node_.resize(static_cast<std::size_t>(width_));
         column_weight_.resize(static_cast<std::size_t>(width_));
         for (int u = 0; u < width_; ++u) {
             const int ku = std::min(u / kNodeStep, node_cols_ - 2);
             const int u0 = NodePos(ku, width_), u1 = NodePos(ku + 1, width_);
-            column_node_[static_cast<std::size_t>(u)] = ku;
             column_weight_[static_cast<std::size_t>(u)] =
                 static_cast<float>(u - u0) / static_cast<float>(u1 - u0);
         }
@@ -241,7 +239,45 @@ void CameraRenderer::RenderObjects(const Eigen::Matrix3f& r, const Vec3f& origin
     const Vec3f planes[4] = {Vec3f(1.0f, 0.0f, -xl).normalized(), Vec3f(-1.0f, 0.0f, xr).normalized(),
                              Vec3f(0.0f, 1.0f, -yt).normalized(), Vec3f(0.0f, -1.0f, yb).normalized()};
     const Eigen::Matrix3f rt = r.transpose();
+    // The pixels of row v whose rays can meet the bounding sphere (centre c
+    // in the optical frame, radius bound): the rays of a row span the plane
+    // through the camera with normal (0, -1, yn), yn = (v - cy) / f; the
+    // sphere cuts it in a disc, seen from the camera within an angle either
+    // side of the disc centre's direction. Narrows [*u_min, *u_max] to those
+    // columns, with a pixel to spare for rounding; false when none. A big
+    // primitive's screen box (a tree's crown, any primitive reaching behind
+    // the camera, whose box is the whole image) is mostly empty, and a ray
+    // test per pixel of it was a good part of a frame.
+    const double fd = spec_.focal_length_px, cxd = spec_.principal_x_px;
+    auto row_span_of_sphere = [&](const Vec3f& cf, float bound, double yn, int* u_min, int* u_max) {
+        const Eigen::Vector3d cc = cf.cast<double>();
+        const double big_r = 1.001 * static_cast<double>(bound) + 1e-4;
+        if (cc.squaredNorm() <= big_r * big_r) return true;  // the camera inside: keep the box
+        const double l = std::sqrt(1.0 + yn * yn);
+        const double dist = (yn * cc.z() - cc.y()) / l;
+        if (std::abs(dist) >= big_r) return false;
+        const double rho = std::sqrt(big_r * big_r - dist * dist);
+        const double x = cc.x(), w = (yn * cc.y() + cc.z()) / l;  // disc centre in the plane
+        const double dd = std::sqrt(x * x + w * w);
+        if (dd <= rho) return true;
+        const double centre = std::atan2(x, w), half = std::asin(rho / dd);
+        const double lo = centre - half, hi = centre + half;
+        constexpr double kQuarter = 0.5 * 3.14159265358979323846;
+        if (lo >= kQuarter || hi <= -kQuarter) return false;
+        if (lo > -kQuarter) {
+            const double u = fd * l * std::tan(lo) + cxd - 1.0;
+            if (u > static_cast<double>(*u_max)) return false;
+            if (u > static_cast<double>(*u_min)) *u_min = static_cast<int>(std::floor(u));
+        }
+        if (hi < kQuarter) {
+            const double u = fd * l * std::tan(hi) + cxd + 1.0;
+            if (u < static_cast<double>(*u_min)) return false;
+            if (u < static_cast<double>(*u_max)) *u_max = static_cast<int>(std::ceil(u));
+        }
+        return *u_min <= *u_max;
+    };
     for (const RenderPrimitive& p : s.primitives) {
+        if (p.hidden) continue;
         const Vec3f c = rt * (p.center - origin);
         const float radius = p.bound_radius;
         if (c.z() + radius < kNear_m) continue;
@@ -286,7 +322,12 @@ void CameraRenderer::RenderObjects(const Eigen::Matrix3f& r, const Vec3f& origin
         const Eigen::Matrix3f m = yaw_t * r;
         const Vec3f o_local = p.ToLocal(origin - p.center);
         for (int v = v0; v <= v1; ++v) {
-            for (int u = u0; u <= u1; ++u) {
+            int row_u0 = u0, row_u1 = u1;
+            if (!row_span_of_sphere(c, radius, (static_cast<double>(v) - spec_.principal_y_px) * inv_f,
+                                 &row_u0, &row_u1)) {
+                continue;
+            }
+            for (int u = row_u0; u <= row_u1; ++u) {
                 const std::size_t i = static_cast<std::size_t>(v) * width_ + u;
                 const Vec3f ray(rays_[3 * i], rays_[3 * i + 1], rays_[3 * i + 2]);
                 const Vec3f d_local = m * ray;
@@ -354,7 +395,14 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
     // 2. Every pixel: inside a block whose four corners hit ground at
     // similar depth, the hit is interpolated; elsewhere (horizon, hill
     // crests, sky) and wherever an object is in front (the depth test must
-    // be exact there) it is marched from the nearest corner's depth.
+    // be exact there) it is marched from the nearest corner's depth. Pixels
+    // go block by block along the row, so a block's corner tests are made
+    // once for its pixels, and the rotation of the rays is written out (an
+    // Eigen 3 x 3 product here was a function call per pixel), its sums in
+    // the order Eigen evaluates them, so the values are bit for bit the same.
+    const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+    const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+    const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
     ForRows(height_, [&](int v) {
         const int jv = std::min(v / kNodeStep, nv - 2);
         const int v0 = NodePos(jv, height_), v1 = NodePos(jv + 1, height_);
@@ -363,45 +411,59 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
         const float* q1 = q0 + nu;
         const float* sun0 = node_sun_.data() + static_cast<std::size_t>(jv) * nu;
         const float* sun1 = sun0 + nu;
-        for (int u = 0; u < width_; ++u) {
-            const int ku = column_node_[static_cast<std::size_t>(u)];
-            const float wu = column_weight_[static_cast<std::size_t>(u)];
+        const std::size_t row = static_cast<std::size_t>(v) * width_;
+        const float* ray = rays_.data() + 3 * row;
+        float* depth = depth_.data() + row;
+        std::int32_t* ids = ids_.data() + row;
+        float* colour = colour_.data() + 3 * row;
+        const float* dither = dither_.data() + row;
+        for (int ku = 0; ku + 1 < nu; ++ku) {
+            const int u_begin = ku * kNodeStep;
+            const int u_end = ku + 2 == nu ? width_ : std::min(width_, u_begin + kNodeStep);
             const float a = q0[ku], b = q0[ku + 1], c = q1[ku], e = q1[ku + 1];
-            const std::size_t i = static_cast<std::size_t>(v) * width_ + u;
-            const Vec3f d = direction(i);
             const float qmin = std::min(std::min(a, b), std::min(c, e));
             const float qmax = std::max(std::max(a, b), std::max(c, e));
-            float t = 0.0f;
+            const bool interpolated = qmin > 0.0f && qmax < kNodeDepthRatio * qmin;
             // Large casters' shadows: the corners' value where all four agree
             // (inside or outside a shadow), else tested at the pixel.
-            float large_visibility = -1.0f;
-            if (qmin > 0.0f && qmax < kNodeDepthRatio * qmin) {
-                const float q = (a + (b - a) * wu) + ((c + (e - c) * wu) - (a + (b - a) * wu)) * wv;
-                t = 1.0f / (q * rays_[3 * i + 2]);
-                if (depth_[i] < kInf) t = march(d, 0.9f * t);
-                const float s00 = sun0[ku];
-                if (s00 == sun0[ku + 1] && s00 == sun1[ku] && s00 == sun1[ku + 1]) large_visibility = s00;
-            } else {
-                // Nearest corner hit (largest q) is the start; none: from the camera.
-                const float start = qmax > 0.0f ? 0.8f / (qmax * rays_[3 * i + 2]) : kNear_m;
-                t = march(d, start);
-            }
-            if (t > 0.0f && t < depth_[i]) {
-                std::int32_t object = -1;
-                const Vec3f col = s.Haze(
-                    camera_internal::ShadeGround(s, origin + t * d, d, t, inv_f, dither_[i],
-                                                 large_visibility, &object),
-                    t);
-                depth_[i] = t;
-                ids_[i] = object;
-                colour_[3 * i + 0] = col.x();
-                colour_[3 * i + 1] = col.y();
-                colour_[3 * i + 2] = col.z();
-            } else if (t <= 0.0f && depth_[i] == kInf) {
-                const Vec3f col = camera_internal::Sky(s, d);
-                colour_[3 * i + 0] = col.x();
-                colour_[3 * i + 1] = col.y();
-                colour_[3 * i + 2] = col.z();
+            const float s00 = sun0[ku];
+            const float block_visibility =
+                interpolated && s00 == sun0[ku + 1] && s00 == sun1[ku] && s00 == sun1[ku + 1]
+                    ? s00
+                    : -1.0f;
+            for (int u = u_begin; u < u_end; ++u) {
+                const std::size_t k = static_cast<std::size_t>(u);
+                const float rx = ray[3 * k], ry = ray[3 * k + 1], rz = ray[3 * k + 2];
+                const Vec3f d(r00 * rx + (r01 * ry + r02 * rz), r10 * rx + (r11 * ry + r12 * rz),
+                              r20 * rx + (r21 * ry + r22 * rz));
+                float t = 0.0f;
+                if (interpolated) {
+                    const float wu = column_weight_[k];
+                    const float q = (a + (b - a) * wu) + ((c + (e - c) * wu) - (a + (b - a) * wu)) * wv;
+                    t = 1.0f / (q * rz);
+                    if (depth[k] < kInf) t = march(d, 0.9f * t);
+                } else {
+                    // Nearest corner hit (largest q) is the start; none: from the camera.
+                    const float start = qmax > 0.0f ? 0.8f / (qmax * rz) : kNear_m;
+                    t = march(d, start);
+                }
+                if (t > 0.0f && t < depth[k]) {
+                    std::int32_t object = -1;
+                    const Vec3f col = s.Haze(
+                        camera_internal::ShadeGround(s, origin + t * d, d, t, inv_f, dither[k],
+                                                     block_visibility, &object),
+                        t);
+                    depth[k] = t;
+                    ids[k] = object;
+                    colour[3 * k + 0] = col.x();
+                    colour[3 * k + 1] = col.y();
+                    colour[3 * k + 2] = col.z();
+                } else if (t <= 0.0f && depth[k] == kInf) {
+                    const Vec3f col = camera_internal::Sky(s, d);
+                    colour[3 * k + 0] = col.x();
+                    colour[3 * k + 1] = col.y();
+                    colour[3 * k + 2] = col.z();
+                }
             }
         }
     });
@@ -471,14 +533,45 @@ void CameraRenderer::WriteSensor(CameraFrame* frame) const {
             }
         });
     };
+    // Raw Bayer, the cameras' own format and the one every frame of a run
+    // takes: a loop of its own over pixel pairs (the two sites of a row's
+    // pattern) with the image's edge columns apart, so the inner loop has
+    // no per-pixel edge or site tests. Same arithmetic as `rows`.
+    auto bayer_rows = [&]() {
+        ForRows(height_, [&](int v) {
+            std::uint8_t* row = frame->pixels.data() + static_cast<std::size_t>(v) * frame->stride;
+            const float dy = static_cast<float>(v) - cy;
+            const float row_k = exposure * (1.0f - vignette * dy * dy);
+            const float du = exposure * vignette;
+            const float* c = colour_.data() + 3 * static_cast<std::size_t>(v) * width_;
+            const float* c_up = v > 0 ? c - w3 : c;
+            const float* c_down = v + 1 < height_ ? c + w3 : c;
+            const std::size_t first = static_cast<std::size_t>(v) * width_;
+            const int ch_even = tile[(v & 1) << 1], ch_odd = tile[((v & 1) << 1) | 1];
+            auto site = [&](int u, int ch, std::ptrdiff_t left, std::ptrdiff_t right) {
+                const std::size_t at = 3 * static_cast<std::size_t>(u) + static_cast<std::size_t>(ch);
+                const float blurred =
+                    0.5f * c[at] + 0.125f * (c_up[at] + c_down[at] + c[at + left] + c[at + right]);
+                const float dx = static_cast<float>(u) - cx;
+                row[u] = sample((row_k - du * dx * dx) * blurred, first + static_cast<std::size_t>(u));
+            };
+            const int last = width_ - 1;
+            site(0, ch_even, 0, last > 0 ? 3 : 0);
+            int u = 1;
+            // Interior pairs (odd site, even site) while both have a right neighbour.
+            for (; u + 2 <= last; u += 2) {
+                site(u, ch_odd, -3, 3);
+                site(u + 1, ch_even, -3, 3);
+            }
+            for (; u <= last; ++u) site(u, (u & 1) ? ch_odd : ch_even, -3, u < last ? 3 : 0);
+        });
+    };
     switch (frame->format) {
         case PixelFormat::kBayerRG8:
         case PixelFormat::kBayerGR8:
         case PixelFormat::kBayerGB8:
         case PixelFormat::kBayerBG8:
-            rows([&](std::uint8_t* row, int u, int v, float k, auto&& c, std::size_t i) {
-                row[u] = sample(k * c(tile[((v & 1) << 1) | (u & 1)]), i);
-            });
+            bayer_rows();
             break;
         case PixelFormat::kMono8:
             rows([&](std::uint8_t* row, int u, int, float k, auto&& c, std::size_t i) {

@@ -31,6 +31,11 @@ using Vec3f = Eigen::Vector3f;
 // Sampling is bilinear in 8-bit fixed point: texture coordinates become
 // integers in 1/256 texel, so there is no floor and no division per fetch,
 // and the two horizontal lerps run two channels to a 32-bit word.
+// Layout: each level is stored in blocks of 4 x 4 texels (a 64-byte cache
+// line), blocks row-major, texels row-major inside a block (TexelIndex). A
+// ground row of pixels crosses the texture in any direction with the
+// camera's heading; in plain row-major order every step across texture rows
+// was a new cache line, in blocks it is one line per four texels either way.
 struct Texture {
     struct Level {
         int n = 0;
@@ -45,6 +50,13 @@ struct Texture {
     std::vector<Level> levels;
     std::vector<std::uint32_t> texels;
     Vec3f mean = Vec3f::Zero();
+
+    // Position of texel (i, j) of a level of edge n (both in [0, n)) in its block layout.
+    static std::size_t TexelIndex(int i, int j, int n) {
+        const auto bi = static_cast<std::size_t>(i >> 2), bj = static_cast<std::size_t>(j >> 2);
+        return ((bj * static_cast<std::size_t>(n >> 2) + bi) << 4) +
+               static_cast<std::size_t>(((j & 3) << 2) | (i & 3));
+    }
 
     // Bilinear at (x_m, y_m) from `level` (clamped to the chain), wrapping.
     // Coordinates within about +-8 km of the origin.
@@ -62,8 +74,8 @@ struct Texture {
         const std::uint32_t wv = static_cast<std::uint32_t>(vf) & 255u;
         const std::uint32_t iu = 256u - wu, iv = 256u - wv;
         const std::uint32_t* t = texels.data() + l.offset;
-        const std::uint32_t a = t[j0 * l.n + i0], b = t[j0 * l.n + i1];
-        const std::uint32_t c = t[j1 * l.n + i0], d = t[j1 * l.n + i1];
+        const std::uint32_t a = t[TexelIndex(i0, j0, l.n)], b = t[TexelIndex(i1, j0, l.n)];
+        const std::uint32_t c = t[TexelIndex(i0, j1, l.n)], d = t[TexelIndex(i1, j1, l.n)];
         // R and B share a word (bits 0-15 and 16-31), G has its own: every
         // lane holds at most 255 x 256 after a lerp, so nothing carries.
         const std::uint32_t top_rb = (a & 0xFF00FFu) * iu + (b & 0xFF00FFu) * wu;
@@ -84,7 +96,7 @@ struct Texture {
         const Level& l = levels[static_cast<std::size_t>(level < 0 ? 0 : (level > last ? last : level))];
         const int i = (static_cast<int>(x_m * l.fixed_per_m) >> 8) & l.mask;
         const int j = (static_cast<int>(y_m * l.fixed_per_m) >> 8) & l.mask;
-        const std::uint32_t w = texels[l.offset + static_cast<std::size_t>(j * l.n + i)];
+        const std::uint32_t w = texels[l.offset + TexelIndex(i, j, l.n)];
         const float k = scale;
         return {static_cast<float>(w & 0xFFu) * k + bias, static_cast<float>((w >> 8) & 0xFFu) * k + bias,
                 static_cast<float>((w >> 16) & 0xFFu) * k + bias};

@@ -308,7 +308,7 @@ void PackTexture(const std::vector<float>& rgb, Texture* t) {
                     const float q = std::clamp(std::round((value - t->bias) * inv_scale), 0.0f, 255.0f);
                     word |= static_cast<std::uint32_t>(q) << (8 * c);
                 }
-                t->texels[l.offset + static_cast<std::size_t>(j) * n + i] = word;
+                t->texels[l.offset + Texture::TexelIndex(i, j, n)] = word;
             }
         }
         if (k == 0) t->mean = sum / static_cast<float>(n * n);

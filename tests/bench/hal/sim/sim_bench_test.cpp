@@ -4,7 +4,9 @@
 //   start. Measured as the thread's CPU time: the work of one core, not the
 //   wall time other processes on a shared machine add (both are printed).
 // - camera_frame_ms_median: one 640 x 480 Bayer frame of the front camera
-//   (hal/sim/camera renderer) in the demo world, thread CPU time.
+//   (hal/sim/camera renderer) in the demo world: the CPU time of all the
+//   process's threads (the rows are rendered on OpenCV's pool), so it is the
+//   frame's whole CPU cost; the calling thread's share and the wall time are printed.
 // - realtime_factor_demo: simulated seconds per wall second of the demo world
 //   with its full sensor set — lidar (data and position packets), IMU streaming
 //   C8 at 100 Hz, four ODrive nodes, three cameras at 15 fps grabbed by the
@@ -39,6 +41,14 @@ std::string WorldFile(const std::string& name) {
 double ThreadCpuMs() {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// CPU time of every thread of the process: the renderer splits a frame's
+// rows over OpenCV's pool, so the calling thread's time alone undercounts.
+double ProcessCpuMs() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
@@ -98,17 +108,22 @@ double CameraFrameMs(int frames) {
     frame.pixels.resize(640 * 480);
     frame.exposure_s = 0.004;
     Eigen::Isometry3d pose = StartPose(world);
-    std::vector<double> cpu, wall;
-    for (int k = 0; k < frames; ++k) {
-        frame.time = MonotonicTime{} + std::chrono::milliseconds(66 * k);
+    std::vector<double> cpu, thread_cpu, wall;
+    for (int k = -3; k < frames; ++k) {  // the first few warm the caches and the pool
+        frame.time = MonotonicTime{} + std::chrono::milliseconds(66 * (k + 3));
         pose.translation().x() += 0.05;  // the rover creeps forward
-        const double c0 = ThreadCpuMs(), w0 = WallMs();
+        const double c0 = ProcessCpuMs(), t0 = ThreadCpuMs(), w0 = WallMs();
         EXPECT_TRUE(renderer.Render(pose, &frame));
-        cpu.push_back(ThreadCpuMs() - c0);
+        if (k < 0) continue;
+        cpu.push_back(ProcessCpuMs() - c0);
+        thread_cpu.push_back(ThreadCpuMs() - t0);
         wall.push_back(WallMs() - w0);
     }
-    std::printf("camera 640x480 BayerRG8: cpu median %.2f ms, wall median %.2f ms\n",
-                bench::Median(cpu), bench::Median(wall));
+    std::printf(
+        "camera 640x480 BayerRG8: cpu (all threads) median %.2f ms (p90 %.2f), calling thread "
+        "%.2f ms, wall median %.2f ms\n",
+        bench::Median(cpu), bench::Percentile(cpu, 0.9), bench::Median(thread_cpu),
+        bench::Median(wall));
     return bench::Median(cpu);
 }
 
@@ -164,7 +179,7 @@ double RealtimeFactorDemo(double sim_seconds, bool cameras) {
     }
     std::vector<std::uint8_t> buffer(1500);
     std::uint64_t packets = 0, imu_bytes = 0, can_frames = 0, images = 0;
-    const double c0 = ThreadCpuMs(), w0 = WallMs();
+    const double c0 = ProcessCpuMs(), w0 = WallMs();
     const int steps = static_cast<int>(sim_seconds / 0.01);
     for (int step = 0; step < steps; ++step) {
         sim.world.clock->Advance(std::chrono::milliseconds(10));
@@ -194,7 +209,7 @@ double RealtimeFactorDemo(double sim_seconds, bool cameras) {
             }
         }
     }
-    const double cpu_s = (ThreadCpuMs() - c0) * 1e-3, wall_s = (WallMs() - w0) * 1e-3;
+    const double cpu_s = (ProcessCpuMs() - c0) * 1e-3, wall_s = (WallMs() - w0) * 1e-3;
     std::printf(
         "demo %s: %.1f s simulated in %.2f s wall (%.2f s cpu): %llu lidar "
         "packets, %llu IMU bytes, %llu CAN frames, %llu images; rover moved %.1f m\n",
@@ -202,8 +217,8 @@ double RealtimeFactorDemo(double sim_seconds, bool cameras) {
         static_cast<unsigned long long>(packets), static_cast<unsigned long long>(imu_bytes),
         static_cast<unsigned long long>(can_frames), static_cast<unsigned long long>(images),
         world.Truth().odometer_m);
-    std::printf("realtime factor: %.2f (wall), %.2f (cpu)\n", sim_seconds / wall_s,
-                sim_seconds / cpu_s);
+    std::printf("realtime factor: %.2f (wall), %.2f (simulated s per s of CPU, all threads)\n",
+                sim_seconds / wall_s, sim_seconds / cpu_s);
     EXPECT_GT(world.Truth().odometer_m, 5.0);
     if (cameras) {
         EXPECT_GT(images, static_cast<std::uint64_t>(3 * 15 * sim_seconds * 0.9));
