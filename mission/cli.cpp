@@ -22,7 +22,7 @@ const std::vector<Subcommand>& Subcommands() {
          "run the rover on the static schedule (sim world or real devices)", RunHelp(),
          RunCommand},
         {"replay", "replay RUN [-o DIR] [--quiet]",
-         "run the same stack on a run folder's raw recording; a new run folder with its report",
+         "replay a run's raw recording through the same stack into a new run folder",
          ReplayHelp(), ReplayCommand},
         {"config", "config [--config FILE] [--set KEY=VALUE]...",
          "check a configuration and print every parameter's effective value", ConfigHelp(),
