@@ -96,6 +96,9 @@ mission:
   max_speed_mps: 2.0           # the challenge's limit
   cruise_speed_mps: 1.0        # the paper's driving speed
   expected_samples: 10         # go home once this many are collected
+  confirm_sightings: 3         # sightings of one place (any camera, any frame) before an approach
+  confirm_radius_m: 1.0        # sightings this close to each other are one place
+  confirm_window_s: 3.0        # a place is forgotten when not seen again for this long
   run_dir: runs/latest
 
 slam:                          # SPC-SLAM, the paper's section 2.8 values

@@ -148,6 +148,9 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     mp.expected_samples = options.expected_samples;
     mp.return_speed_mps = config.mission.cruise_speed_mps;
     mp.min_probability = config.perception.min_probability;
+    mp.confirm_sightings = config.mission.confirm_sightings;
+    mp.confirm_radius_m = config.mission.confirm_radius_m;
+    mp.confirm_window_s = config.mission.confirm_window_s;
     state_machine_ = MissionStateMachine(mp);
 
     if (options_.boundary.size() >= 3) {
@@ -156,9 +159,13 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
         boundary_ring_ = ring;
     }
     if (options_.truth) {
-        truth_free_ = options_.truth->FreeSpace(0.25);
-        truth_covered_ = cv::Mat::zeros(truth_free_.free.size(), CV_8UC1);
-        truth_free_cells_ = static_cast<std::size_t>(cv::countNonZero(truth_free_.free));
+        constexpr double kCoverageCell_m = 0.25;
+        coverage_ = CoverageScore(
+            options_.truth->FreeSpace(kCoverageCell_m),
+            // The configured cameras' footprint, also when a run leaves them off.
+            CameraGroundFootprint(all_cameras, config.perception.max_range_m,
+                                  0.5 * kCoverageCell_m),
+            sweep_pitch_m_);
     }
 }
 
@@ -560,31 +567,11 @@ void Autonomy::MissionStep(MonotonicTime now) {
                 {t, std::hypot(truth.x_m - pose.x_m, truth.y_m - pose.y_m)});
         }
     }
-    if (options_.truth && !truth_covered_.empty()) {
-        // Footprint: the pitch-wide band the planner assumes, around the true position.
+    if (options_.truth && !coverage_.empty()) {
         const StampedPose truth = options_.truth->PoseAt(now);
-        const double r = 0.5 * sweep_pitch_m_;
-        const double res = truth_free_.resolution_m;
-        const int c0 = static_cast<int>(std::floor((truth.x_m - r - truth_free_.origin_m.x()) / res));
-        const int r0 = static_cast<int>(std::floor((truth.y_m - r - truth_free_.origin_m.y()) / res));
-        const int n = static_cast<int>(std::ceil(2 * r / res)) + 1;
-        for (int row = std::max(0, r0); row < std::min(truth_covered_.rows, r0 + n); ++row) {
-            for (int col = std::max(0, c0); col < std::min(truth_covered_.cols, c0 + n); ++col) {
-                const planning::Point c = truth_free_.CellCentre(row, col);
-                if (std::hypot(c.x() - truth.x_m, c.y() - truth.y_m) > r) continue;
-                std::uint8_t& covered = truth_covered_.at<std::uint8_t>(row, col);
-                if (!covered && truth_free_.free.at<std::uint8_t>(row, col)) {
-                    covered = 1;
-                    ++truth_covered_cells_;
-                }
-            }
-        }
+        coverage_.Observe(truth.x_m, truth.y_m, truth.yaw_rad);
         if (coverage_trace_.empty() || ToSeconds(now) - coverage_trace_.back().t_s >= 1.0) {
-            coverage_trace_.push_back(
-                {ToSeconds(now), truth_free_cells_
-                                     ? 100.0 * static_cast<double>(truth_covered_cells_) /
-                                           static_cast<double>(truth_free_cells_)
-                                     : 0.0});
+            coverage_trace_.push_back({ToSeconds(now), coverage_.camera_pct()});
         }
     }
 }
@@ -761,6 +748,7 @@ RunRecord Autonomy::Record() const {
     r.truth = truth_trace_;
     r.detections = detections_;
     r.coverage_pct = coverage_trace_;
+    r.coverage_pitch_disc_pct = coverage_.pitch_disc_pct();
     r.localisation_error_m = error_trace_;
     r.boundary = options_.boundary;
     r.sectors = last_sectors_;

@@ -48,6 +48,7 @@
 #include "hal/schedule.hpp"
 #include "hal/spsc_queue.hpp"
 #include "mission/config/rover_config.hpp"
+#include "mission/coverage_score.hpp"
 #include "mission/mission_state_machine.hpp"
 #include "mission/rover.hpp"
 #include "mission/run_report.hpp"
@@ -276,10 +277,7 @@ class Autonomy final : public RoverListener {
     MonotonicTime last_trace_{};
     bool trace_started_ = false;
     // Coverage bookkeeping against ground truth (scoring only).
-    planning::OccupancyGrid truth_free_;
-    cv::Mat truth_covered_;
-    std::size_t truth_free_cells_ = 0;
-    std::size_t truth_covered_cells_ = 0;
+    CoverageScore coverage_;  // against ground truth, when known
 
     // background group
     planning::CoverageReplanner replanner_;

@@ -1,8 +1,14 @@
 #include "mission/mission_state_machine.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace forager::mission {
+
+namespace {
+// Places seen but not yet confirmed; far more than a frame can hold.
+constexpr std::size_t kMaxCandidates = 64;
+}  // namespace
 
 const char* ToString(MissionState state) {
     switch (state) {
@@ -56,17 +62,65 @@ bool MissionStateMachine::Known(const Eigen::Vector2d& p) const {
     return false;
 }
 
-std::optional<SampleSighting> MissionStateMachine::BestNewSighting(const MissionInputs& in) const {
-    std::optional<SampleSighting> best;
+void MissionStateMachine::Accumulate(const MissionInputs& in) {
+    const Duration window = FromSeconds(params_.confirm_window_s);
+    std::erase_if(candidates_, [&](const Candidate& c) { return in.now - c.last_seen > window; });
     for (const SampleSighting& s : in.sightings) {
-        if (s.probability < params_.min_probability || Known(s.position_m)) continue;
+        if (s.probability < params_.min_probability || Known(s.position_m) || s.class_id < 0) {
+            continue;
+        }
+        Candidate* nearest = nullptr;
+        double nearest_m = params_.confirm_radius_m;
+        for (Candidate& c : candidates_) {
+            const double d = (c.Mean() - s.position_m).norm();
+            if (d <= nearest_m) {
+                nearest = &c;
+                nearest_m = d;
+            }
+        }
+        if (nearest == nullptr) {
+            if (candidates_.size() >= kMaxCandidates) {
+                // Forget the stalest place rather than grow without bound.
+                auto stalest = std::min_element(
+                    candidates_.begin(), candidates_.end(),
+                    [](const Candidate& a, const Candidate& b) { return a.last_seen < b.last_seen; });
+                candidates_.erase(stalest);
+            }
+            candidates_.push_back({});
+            nearest = &candidates_.back();
+            nearest->first_seen = s.time;
+        }
+        nearest->position_sum_m += s.position_m;
+        ++nearest->count;
+        nearest->last_seen = std::max(nearest->last_seen, s.time);
+        const auto cls = static_cast<std::size_t>(s.class_id);
+        if (nearest->class_weight.size() <= cls) nearest->class_weight.resize(cls + 1, 0.0);
+        nearest->class_weight[cls] += s.probability;
+        nearest->best_probability = std::max(nearest->best_probability, s.probability);
+    }
+}
+
+std::optional<SampleSighting> MissionStateMachine::BestNewSighting(const MissionInputs& in) {
+    auto best = candidates_.end();
+    for (auto it = candidates_.begin(); it != candidates_.end(); ++it) {
+        if (it->count < params_.confirm_sightings || Known(it->Mean())) continue;
         // Nearest first: the shortest detour from the coverage path.
-        if (!best || (s.position_m - in.position_m).norm() <
-                         (best->position_m - in.position_m).norm()) {
-            best = s;
+        if (best == candidates_.end() || (it->Mean() - in.position_m).norm() <
+                                             (best->Mean() - in.position_m).norm()) {
+            best = it;
         }
     }
-    return best;
+    if (best == candidates_.end()) return std::nullopt;
+    SampleSighting sighting;
+    sighting.time = best->last_seen;
+    sighting.position_m = best->Mean();
+    // The class the sightings agree on most, weighted by their probability.
+    sighting.class_id = static_cast<int>(
+        std::max_element(best->class_weight.begin(), best->class_weight.end()) -
+        best->class_weight.begin());
+    sighting.probability = best->best_probability;
+    candidates_.erase(best);
+    return sighting;
 }
 
 std::optional<std::string> MissionStateMachine::ReturnHomeReason(const MissionInputs& in) const {
@@ -89,6 +143,7 @@ std::optional<std::string> MissionStateMachine::ReturnHomeReason(const MissionIn
 MissionCommand MissionStateMachine::Step(const MissionInputs& in) {
     if (!start_) start_ = in.now;
     MissionCommand cmd;
+    Accumulate(in);
     switch (state_) {
         case MissionState::kStartup:
             if (in.streams_ready && in.healthy) {

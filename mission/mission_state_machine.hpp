@@ -70,6 +70,13 @@ struct MissionParams {
     double return_speed_mps = 1.0;    // to estimate the time the way home takes
     double return_margin_s = 120.0;   // leave for home this much before it is needed
     double min_probability = 0.6;     // sightings below this are ignored
+    // A sample is approached only once this many sightings (any camera, any
+    // frame) fell within confirm_radius_m of each other, the newest within
+    // confirm_window_s of the oldest kept: a lone false detection in one
+    // frame (glare, a flower at one angle) does not send the rover off its path.
+    int confirm_sightings = 3;
+    double confirm_radius_m = 1.0;
+    double confirm_window_s = 3.0;
     // Sightings within this distance of a collected sample or a given-up
     // place belong to it and start no new approach.
     double same_sample_radius_m = 1.5;
@@ -113,9 +120,22 @@ class MissionStateMachine {
     std::optional<MonotonicTime> start_time() const { return start_; }
 
   private:
+    // Sightings of one place, merged until they confirm a sample.
+    struct Candidate {
+        Eigen::Vector2d position_sum_m = Eigen::Vector2d::Zero();
+        int count = 0;
+        MonotonicTime first_seen{};
+        MonotonicTime last_seen{};
+        std::vector<double> class_weight;  // summed probability per class id
+        double best_probability = 0.0;
+        Eigen::Vector2d Mean() const { return position_sum_m / static_cast<double>(count); }
+    };
+
     void Enter(MissionState next, MonotonicTime now, std::string reason);
+    void Accumulate(const MissionInputs& in);
     bool Known(const Eigen::Vector2d& p) const;
-    std::optional<SampleSighting> BestNewSighting(const MissionInputs& in) const;
+    // The nearest confirmed, not yet known place (its candidate is consumed).
+    std::optional<SampleSighting> BestNewSighting(const MissionInputs& in);
     std::optional<std::string> ReturnHomeReason(const MissionInputs& in) const;
 
     MissionParams params_;
@@ -127,6 +147,7 @@ class MissionStateMachine {
     std::vector<CollectedSample> collected_;
     std::vector<Eigen::Vector2d> given_up_;
     std::vector<MissionEvent> events_;
+    std::vector<Candidate> candidates_;  // bounded: kMaxCandidates
     std::string return_reason_;
 };
 

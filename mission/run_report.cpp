@@ -133,6 +133,7 @@ RunSummary Summarise(const RunRecord& record, double sample_match_radius_m) {
         }
     }
     if (!record.coverage_pct.empty()) s.coverage_pct = record.coverage_pct.back().value;
+    s.coverage_pitch_disc_pct = record.coverage_pitch_disc_pct;
     const std::vector<StampedPose>& driven = record.truth.empty() ? record.estimate : record.truth;
     for (std::size_t i = 1; i < driven.size(); ++i) {
         s.path_length_m += std::hypot(driven[i].x_m - driven[i - 1].x_m,
@@ -165,6 +166,7 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
       << ",\n  \"samples_found\": " << s.samples_found
       << ",\n  \"samples_placed\": " << s.samples_placed
       << ",\n  \"coverage_pct\": " << Num(s.coverage_pct, 2)
+      << ",\n  \"coverage_pitch_disc_pct\": " << Num(s.coverage_pitch_disc_pct, 2)
       << ",\n  \"path_length_m\": " << Num(s.path_length_m, 2)
       << ",\n  \"mission_s\": " << Num(s.mission_s, 2) << ",\n  \"wall_s\": " << Num(r.wall_s, 2)
       << ",\n  \"ate_mean_m\": " << Num(s.ate_mean_m, 4)
@@ -370,11 +372,12 @@ std::string ReportHtml(const RunRecord& r, const RunSummary& s) {
     h << "<p>Backend " << HtmlEscape(r.backend) << ", seed " << r.seed << ", commit "
       << HtmlEscape(r.git_commit) << ". Final state <b>" << ToString(r.final_state) << "</b>"
       << (r.return_reason.empty() ? "" : " (returned home: " + HtmlEscape(r.return_reason) + ")")
-      << ".</p>\n<table><tr><th>samples found</th><th>placed</th><th>coverage %</th>"
-      << "<th>path m</th><th>mission s</th><th>wall s</th><th>ATE mean m</th><th>ATE max m</th>"
+      << ".</p>\n<table><tr><th>samples found</th><th>placed</th><th>camera coverage %</th>"
+      << "<th>pitch-disc coverage %</th><th>path m</th><th>mission s</th><th>wall s</th><th>ATE mean m</th><th>ATE max m</th>"
       << "<th>end to start m</th><th>deadline misses</th><th>keyframes</th><th>loop closures</th>"
       << "</tr><tr><td>" << s.samples_found << "</td><td>" << s.samples_placed << "</td><td>"
-      << Num(s.coverage_pct, 1) << "</td><td>" << Num(s.path_length_m, 1) << "</td><td>"
+      << Num(s.coverage_pct, 1) << "</td><td>" << Num(s.coverage_pitch_disc_pct, 1)
+      << "</td><td>" << Num(s.path_length_m, 1) << "</td><td>"
       << Num(s.mission_s, 1) << "</td><td>" << Num(r.wall_s, 1) << "</td><td>"
       << Num(s.ate_mean_m, 3) << "</td><td>" << Num(s.ate_max_m, 3) << "</td><td>"
       << Num(s.home_distance_m, 2) << "</td><td>" << s.deadline_misses << "</td><td>"
@@ -384,7 +387,9 @@ std::string ReportHtml(const RunRecord& r, const RunSummary& s) {
       << "black: estimate), true samples (green circle: collected, red: missed), detections "
       << "(magenta crosses), given-up places (red crosses), start (blue star).</p>\n"
       << "<img src='map.png' style='max-width:100%'>\n";
-    h << "<h2>Coverage over time</h2>" << SvgChart(r.coverage_pct, "coverage %") << "\n";
+    h << "<h2>Coverage over time</h2><p>Share of the true free area inside the boundary that "
+      << "the cameras have seen within the detection range.</p>"
+      << SvgChart(r.coverage_pct, "camera coverage %") << "\n";
     h << "<h2>Localisation error over time</h2>"
       << SvgChart(r.localisation_error_m, "position error m") << "\n";
     h << "<h2>Mission events</h2><table><tr><th>t s</th><th>from</th><th>to</th>"

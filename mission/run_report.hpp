@@ -73,7 +73,11 @@ struct RunRecord {
     std::vector<std::vector<Eigen::Vector2d>> sectors;  // last plan's sectors, map frame
     std::vector<Eigen::Vector2d> planned_path;          // last plan's waypoints
     std::vector<DetectionRecord> detections;
-    std::vector<TimeValue> coverage_pct;        // of the free area inside the boundary
+    // Of the true free area inside the boundary: seen by the cameras within
+    // the detection range (coverage_pct), and within pitch/2 of the rover's
+    // path (the planner's promise). See mission/coverage_score.hpp.
+    std::vector<TimeValue> coverage_pct;
+    double coverage_pitch_disc_pct = 0.0;
     std::vector<TimeValue> localisation_error_m;
     std::vector<Eigen::Vector2d> boundary;      // governing boundary, map frame
     std::vector<TaskTiming> tasks;
@@ -94,7 +98,8 @@ struct RunRecord {
 struct RunSummary {
     int samples_placed = 0;
     int samples_found = 0;     // collected, within match radius of a true sample when known
-    double coverage_pct = 0.0;
+    double coverage_pct = 0.0;             // camera footprint
+    double coverage_pitch_disc_pct = 0.0;  // pitch/2 around the path
     double path_length_m = 0.0;
     double mission_s = 0.0;
     double ate_mean_m = 0.0;   // estimate vs truth, position, no alignment (same start frame)

@@ -2,7 +2,8 @@
 # Every folder holding .cpp files becomes one GoogleTest executable named
 # after its path (tests/unit/hal/linux -> test_unit_hal_linux); each test case
 # is one CTest test labelled with its module and kind. A folder may hold a
-# tests.cmake to add options (extra sources, a longer timeout) to its target.
+# tests.cmake to add options (extra sources, definitions) to its target, and a
+# timeout_s file (seconds) for a longer timeout.
 set(FORAGER_ALL_LIBS
     forager_mission forager_control forager_estimation forager_perception forager_planning
     forager_drivers forager_hal_linux forager_hal_sim forager_hal_mock forager_hal forager_common)
@@ -28,6 +29,10 @@ foreach(kind unit integration bench)
         set(timeout 300)
         if(kind STREQUAL "bench")
             set(timeout 1800)
+        endif()
+        # A folder's timeout_s file (one number, seconds) overrides the default.
+        if(EXISTS "${folder}/timeout_s")
+            file(STRINGS "${folder}/timeout_s" timeout LIMIT_COUNT 1)
         endif()
         forager_add_gtest(${target} MODULE ${module} KIND ${kind} TIMEOUT ${timeout}
             SOURCES ${folder_sources}

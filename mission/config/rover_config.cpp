@@ -111,6 +111,12 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
                  "coverage driving speed (m/s)");
     s->AddInt("mission.expected_samples", &c->mission.expected_samples, 1, 100,
               "samples to collect before returning home");
+    s->AddInt("mission.confirm_sightings", &c->mission.confirm_sightings, 1, 100,
+              "sightings of one place (any camera, any frame) before it is approached");
+    s->AddDouble("mission.confirm_radius_m", &c->mission.confirm_radius_m, 0.05, 10,
+                 "sightings this close to each other are one place (m)");
+    s->AddDouble("mission.confirm_window_s", &c->mission.confirm_window_s, 0.1, 60,
+                 "a place is forgotten when not seen again for this long (s)");
     s->AddString("mission.run_dir", &c->mission.run_dir, {}, "run folder for outputs");
 
     s->AddDouble("slam.cell_size_m", &c->slam.cell_size_m, 0.05, 5, "map cell size (m)");

@@ -83,6 +83,9 @@ struct MissionSection {
     double max_speed_mps = 2.0;
     double cruise_speed_mps = 1.0;
     int expected_samples = 10;            // go home when this many are collected
+    int confirm_sightings = 3;            // sightings of one place before it is approached
+    double confirm_radius_m = 1.0;        // sightings this close are one place
+    double confirm_window_s = 3.0;        // ... and this recent
     std::string run_dir = "runs/latest";
 };
 

@@ -2,7 +2,6 @@
 // configuration refused before any device is touched, and a sim run that
 // prints its timing table and writes its run folder.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -10,30 +9,15 @@
 #include <fstream>
 #include <string>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
 
-struct Result {
-    int exit_code = -1;
-    std::string output;  // stdout and stderr together
-};
-
-Result RunForager(const std::string& arguments) {
-    const std::string command = std::string(FORAGER_EXECUTABLE) + " " + arguments + " 2>&1";
-    Result r;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-    const int status = pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+using Result = forager::testing::ForagerResult;
+using forager::testing::RunForager;
 
 std::filesystem::path TempDir(const std::string& name) {
-    const auto dir = std::filesystem::temp_directory_path() / ("forager-cli-" + name);
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    return dir;
+    return forager::testing::FreshTempDir("cli", name);
 }
 
 const std::string kConfig = std::string("--config ") + FORAGER_SOURCE_DIR + "/config/rover.yaml";

@@ -3,7 +3,6 @@
 // view and a labels row per sample, the same seed writes the same files, and
 // bad options are usage errors that write nothing.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -13,39 +12,23 @@
 #include <string>
 #include <vector>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
+
+using Result = forager::testing::ForagerResult;
+using forager::testing::ReadWholeFile;
 
 namespace fs = std::filesystem;
 
-struct Result {
-    int exit_code = -1;
-    std::string output;
-};
-
 Result Export(const std::string& arguments) {
-    const std::string command =
-        std::string(FORAGER_EXECUTABLE) + " export-dataset " + arguments + " 2>&1";
-    Result r;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-    const int status = pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    return forager::testing::RunForager("export-dataset " + arguments);
 }
 
 fs::path FreshDir(const std::string& name) {
     const fs::path dir = fs::temp_directory_path() / ("forager-export-" + name);
     fs::remove_all(dir);
     return dir;
-}
-
-std::string ReadFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
 }
 
 std::vector<std::string> Lines(const std::string& text) {
@@ -77,7 +60,7 @@ TEST(ExportDataset, TinySetHasAnImagePerClassAndLabelsForEachSample) {
     }
     EXPECT_FALSE(fs::exists(dir / "green_grass"));
 
-    const auto lines = Lines(ReadFile(dir / "labels.csv"));
+    const auto lines = Lines(ReadWholeFile(dir / "labels.csv"));
     ASSERT_GE(lines.size(), 7u);  // header, at least one row per class, the background row
     EXPECT_EQ(lines[0], "file,environment,class,x_min,y_min,x_max,y_max,centre_x,centre_y");
     int background_rows = 0;
@@ -97,10 +80,10 @@ TEST(ExportDataset, SameSeedWritesTheSameFiles) {
                               "green_grass --worlds-per-environment 1";
     ASSERT_EQ(Export("-o " + a.string() + " " + small).exit_code, 0);
     ASSERT_EQ(Export("--out " + b.string() + " " + small).exit_code, 0);
-    EXPECT_EQ(ReadFile(a / "labels.csv"), ReadFile(b / "labels.csv"));
+    EXPECT_EQ(ReadWholeFile(a / "labels.csv"), ReadWholeFile(b / "labels.csv"));
     const fs::path image = fs::path("green_grass") / "background" / "image_0000.png";
     ASSERT_TRUE(fs::exists(a / image));
-    EXPECT_EQ(ReadFile(a / image), ReadFile(b / image));
+    EXPECT_EQ(ReadWholeFile(a / image), ReadWholeFile(b / image));
 }
 
 TEST(ExportDataset, BadOptionsAreUsageErrorsAndWriteNothing) {

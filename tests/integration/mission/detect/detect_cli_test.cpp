@@ -2,7 +2,6 @@
 // a small exported sim data set, detect on one of its images, and clear
 // errors for missing or broken model files and bad arguments.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -13,33 +12,18 @@
 
 #include "hal/sim/camera/dataset_export.hpp"
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
+
+using Result = forager::testing::ForagerResult;
+using forager::testing::RunForager;
 
 namespace fs = std::filesystem;
 namespace hal = forager::hal;
 
-struct Result {
-    int exit_code = -1;
-    std::string output;
-};
-
-Result RunForager(const std::string& arguments) {
-    const std::string command = std::string(FORAGER_EXECUTABLE) + " " + arguments + " 2>&1";
-    Result r;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-    const int status = pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
-
 fs::path TempDir(const std::string& name) {
-    const auto dir = fs::temp_directory_path() / ("forager-detect-cli-" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
+    return forager::testing::FreshTempDir("detect-cli", name);
 }
 
 std::string Read(const fs::path& p) {

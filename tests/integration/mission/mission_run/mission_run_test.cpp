@@ -4,7 +4,6 @@
 // so this checks mapping, planning, driving and the mission logic, not
 // detection (the perception tests and the demo cover that).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
@@ -15,31 +14,13 @@
 #include <sstream>
 #include <string>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
 
-struct Result {
-    int exit_code = -1;
-    std::string output;
-};
-
-Result RunForager(const std::string& arguments) {
-    const std::string command = std::string(FORAGER_EXECUTABLE) + " " + arguments + " 2>&1";
-    Result r;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-    const int status = pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
-
-std::string ReadFile(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+using Result = forager::testing::ForagerResult;
+using forager::testing::RunForager;
+using forager::testing::ReadWholeFile;
 
 // The number after "key": in the report (flat keys only).
 double Number(const std::string& json, const std::string& key) {
@@ -63,7 +44,7 @@ TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
                                 "/config/rover.yaml --hal sim --world tiny --no-cameras "
                                 "--quiet --out " + dir.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    const std::string report = ReadFile(dir / "report.json");
+    const std::string report = ReadWholeFile(dir / "report.json");
     ASSERT_FALSE(report.empty()) << r.output;
 
     EXPECT_EQ(Text(report, "final_state"), "done") << report;
@@ -80,8 +61,8 @@ TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
                              "posegraph.g2o", "detections.csv", "timing.txt"}) {
         EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
     }
-    EXPECT_NE(ReadFile(dir / "report.html").find("Mission events"), std::string::npos);
-    EXPECT_EQ(ReadFile(dir / "drivability.pgm").rfind("P5", 0), 0u);
+    EXPECT_NE(ReadWholeFile(dir / "report.html").find("Mission events"), std::string::npos);
+    EXPECT_EQ(ReadWholeFile(dir / "drivability.pgm").rfind("P5", 0), 0u);
 }
 
 }  // namespace

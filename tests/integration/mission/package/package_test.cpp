@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 #include <sys/file.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -21,35 +20,18 @@
 #include <string>
 #include <vector>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
+
+using Result = forager::testing::ForagerResult;
+using forager::testing::ReadWholeFile;
+using forager::testing::RunShell;
 
 namespace fs = std::filesystem;
 
-struct Result {
-    int exit_code = -1;
-    std::string output;  // stdout and stderr together
-};
-
-Result Shell(const std::string& command) {
-    Result r;
-    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-    const int status = pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
-
 bool HaveTool(const std::string& tool) {
-    return Shell("command -v " + tool + " >/dev/null").exit_code == 0;
-}
-
-std::string ReadFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
+    return RunShell("command -v " + tool + " >/dev/null").exit_code == 0;
 }
 
 std::string Quote(const fs::path& path) { return "'" + path.string() + "'"; }
@@ -71,7 +53,7 @@ protected:
             error_ = new std::string(error);
             return;
         }
-        const Result x = Shell("dpkg-deb -x " + Quote(*deb_) + " " + Quote(*dir_ / "root") +
+        const Result x = RunShell("dpkg-deb -x " + Quote(*deb_) + " " + Quote(*dir_ / "root") +
                                " && dpkg-deb -e " + Quote(*deb_) + " " +
                                Quote(*dir_ / "control"));
         if (x.exit_code != 0) error_ = new std::string("dpkg-deb failed:\n" + x.output);
@@ -106,7 +88,7 @@ protected:
         if (!fresh) {
             if (!deb.empty()) fs::remove(deb);
             deb.clear();
-            const Result packed = Shell(std::string(Quote(FORAGER_CPACK_COMMAND)) + " --config " +
+            const Result packed = RunShell(std::string(Quote(FORAGER_CPACK_COMMAND)) + " --config " +
                                         Quote(FORAGER_CPACK_CONFIG) + " -G DEB -B " + Quote(out));
             for (const auto& entry : fs::directory_iterator(out)) {
                 if (entry.path().extension() == ".deb") deb = entry.path();
@@ -134,13 +116,13 @@ protected:
     static fs::path Unit() { return Root() / "lib/systemd/system/forager.service"; }
 
     static std::string Field(const std::string& name) {
-        const Result r = Shell("dpkg-deb -f " + Quote(*deb_) + " " + name);
+        const Result r = RunShell("dpkg-deb -f " + Quote(*deb_) + " " + name);
         return r.exit_code == 0 ? r.output : std::string();
     }
 
     // The shell command of ExecStart= with systemd's escapes ($$, %%) undone.
     static std::string ServiceShellCommand() {
-        std::istringstream unit(ReadFile(Unit()));
+        std::istringstream unit(ReadWholeFile(Unit()));
         std::string line;
         while (std::getline(unit, line)) {
             const std::string prefix = "ExecStart=/bin/sh -c '";
@@ -177,10 +159,10 @@ TEST_F(DebianPackage, HoldsTheExecutableConfigurationUnitAndShareFolders) {
     // The default configuration is the repository's linux one, unchanged.
     const fs::path config = Root() / "etc/forager/rover.yaml";
     ASSERT_TRUE(fs::exists(config));
-    EXPECT_EQ(ReadFile(config),
-              ReadFile(fs::path(FORAGER_SOURCE_DIR) / "config/rover-linux.yaml"));
+    EXPECT_EQ(ReadWholeFile(config),
+              ReadWholeFile(fs::path(FORAGER_SOURCE_DIR) / "config/rover-linux.yaml"));
     EXPECT_TRUE(fs::exists(Unit()));
-    EXPECT_NE(ReadFile(Root() / "etc/default/forager").find("FORAGER_DATA_DIR=/var/lib/forager"),
+    EXPECT_NE(ReadWholeFile(Root() / "etc/default/forager").find("FORAGER_DATA_DIR=/var/lib/forager"),
               std::string::npos);
     for (const char* share : {"models", "worlds"}) {
         if (fs::is_directory(fs::path(FORAGER_SOURCE_DIR) / "config" / share)) {
@@ -230,29 +212,29 @@ TEST_F(DebianPackage, ControlNamesRuntimeLibrariesConffilesAndScripts) {
         EXPECT_NE(depends.find(library), std::string::npos) << library << " in " << depends;
     }
     // Local edits of the configuration survive upgrades.
-    const std::string conffiles = ReadFile(*dir_ / "control/conffiles");
+    const std::string conffiles = ReadWholeFile(*dir_ / "control/conffiles");
     EXPECT_NE(conffiles.find("/etc/forager/rover.yaml"), std::string::npos) << conffiles;
     EXPECT_NE(conffiles.find("/etc/default/forager"), std::string::npos) << conffiles;
     EXPECT_EQ(access((*dir_ / "control/postinst").c_str(), X_OK), 0);
-    EXPECT_NE(ReadFile(*dir_ / "control/postinst").find("enable forager.service"),
+    EXPECT_NE(ReadWholeFile(*dir_ / "control/postinst").find("enable forager.service"),
               std::string::npos);
 }
 
 TEST_F(DebianPackage, ExtractedExecutableRunsAndLoadsTheShippedConfiguration) {
     const std::string forager = Quote(Root() / "usr/bin/forager");
-    const Result help = Shell(forager + " --help");
+    const Result help = RunShell(forager + " --help");
     EXPECT_EQ(help.exit_code, 0) << help.output;
     EXPECT_NE(help.output.find("run"), std::string::npos) << help.output;
-    EXPECT_EQ(Shell(forager + " run --help").exit_code, 0);
+    EXPECT_EQ(RunShell(forager + " run --help").exit_code, 0);
     // The service runs the shipped file on the linux backend: it must load as such.
-    const Result config = Shell(forager + " config --config " +
+    const Result config = RunShell(forager + " config --config " +
                                 Quote(Root() / "etc/forager/rover.yaml") +
                                 " --set hal.backend=linux");
     EXPECT_EQ(config.exit_code, 0) << config.output;
 }
 
 TEST_F(DebianPackage, UnitStartsTheLinuxRunAtBootWithRealTimeLimits) {
-    const std::string unit = ReadFile(Unit());
+    const std::string unit = ReadWholeFile(Unit());
     const std::string command = ServiceShellCommand();
     EXPECT_NE(command.find("exec /usr/bin/forager run --hal linux --config "
                            "/etc/forager/rover.yaml --out \"$run_dir\""),
@@ -269,7 +251,7 @@ TEST_F(DebianPackage, SystemdAcceptsTheUnit) {
     if (!HaveTool("systemd-analyze")) {
         GTEST_SKIP() << "systemd-analyze is not installed (apt-get install systemd)";
     }
-    const Result r = Shell("systemd-analyze verify " + Quote(Unit()));
+    const Result r = RunShell("systemd-analyze verify " + Quote(Unit()));
     EXPECT_EQ(r.exit_code, 0) << r.output;
     EXPECT_EQ(r.output.find("forager.service:"), std::string::npos) << r.output;
 }
@@ -294,7 +276,7 @@ TEST_F(DebianPackage, ServiceCommandWritesARunFolderUnderTheDataDirectory) {
         std::ofstream out(script);
         out << command << "\n";
     }
-    const Result r = Shell("env FORAGER_DATA_DIR=" + Quote(data) + " FORAGER_ARGS='" + args +
+    const Result r = RunShell("env FORAGER_DATA_DIR=" + Quote(data) + " FORAGER_ARGS='" + args +
                            "' /bin/sh " + Quote(script));
     EXPECT_EQ(r.exit_code, 1) << r.output;
     ASSERT_TRUE(fs::is_symlink(data / "runs/latest")) << r.output;
@@ -304,7 +286,7 @@ TEST_F(DebianPackage, ServiceCommandWritesARunFolderUnderTheDataDirectory) {
     EXPECT_EQ(run.filename().string().size(), 16u) << run;
     EXPECT_EQ(run.filename().string().back(), 'Z') << run;
     EXPECT_TRUE(fs::exists(run / "config.yaml")) << r.output;
-    EXPECT_NE(ReadFile(run / "config.yaml").find("fgrnone0"), std::string::npos);
+    EXPECT_NE(ReadWholeFile(run / "config.yaml").find("fgrnone0"), std::string::npos);
 }
 
 }  // namespace

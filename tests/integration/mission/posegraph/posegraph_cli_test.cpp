@@ -2,7 +2,6 @@
 // from odometry, optimised, its chi-square printed and the result written as
 // g2o; bad lines are reported by number; bad arguments give exit code 2.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -11,30 +10,15 @@
 #include <sstream>
 #include <string>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
 
-struct Result {
-    int exit_code = -1;
-    std::string output;  // stdout and stderr together
-};
-
-Result RunForager(const std::string& arguments) {
-    const std::string command = std::string(FORAGER_EXECUTABLE) + " " + arguments + " 2>&1";
-    Result r;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-    const int status = pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+using Result = forager::testing::ForagerResult;
+using forager::testing::RunForager;
 
 std::filesystem::path TempDir(const std::string& name) {
-    const auto dir = std::filesystem::temp_directory_path() / ("forager-posegraph-" + name);
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    return dir;
+    return forager::testing::FreshTempDir("posegraph", name);
 }
 
 // The number after "label: " on its own line of the output.

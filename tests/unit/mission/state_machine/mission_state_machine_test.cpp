@@ -17,8 +17,16 @@ SampleSighting Sighting(double x, double y, double p = 0.9, int cls = 1) {
     return {TimeFromSeconds(0), Eigen::Vector2d(x, y), cls, p};
 }
 
+// The tests of the mission's flow take one sighting as a confirmed sample;
+// the confirmation rule has tests of its own below.
+MissionParams OneSightingConfirms() {
+    MissionParams p;
+    p.confirm_sightings = 1;
+    return p;
+}
+
 // Steps to kExplore with healthy streams at t = 1 s.
-MissionStateMachine Exploring(MissionParams params = {}) {
+MissionStateMachine Exploring(MissionParams params = OneSightingConfirms()) {
     MissionStateMachine m(params);
     MissionInputs in = At(0.0);
     in.streams_ready = false;
@@ -39,7 +47,7 @@ TEST(MissionStateMachine, HoldsTheWheelsUntilEveryStreamIsReady) {
 }
 
 TEST(MissionStateMachine, AbortsWhenStartupChecksTimeOut) {
-    MissionParams p;
+    MissionParams p = OneSightingConfirms();
     p.startup_timeout_s = 5.0;
     MissionStateMachine m(p);
     MissionInputs in = At(0.0);
@@ -126,7 +134,7 @@ TEST(MissionStateMachine, AsksTheCollectorOnlyOnceTheRoverIsAtRest) {
 }
 
 TEST(MissionStateMachine, RetriesAFailedCollectionThenGivesUp) {
-    MissionParams p;
+    MissionParams p = OneSightingConfirms();
     p.max_collect_attempts = 2;
     MissionStateMachine m = Exploring(p);
     MissionInputs in = At(2.0);
@@ -147,7 +155,7 @@ TEST(MissionStateMachine, RetriesAFailedCollectionThenGivesUp) {
 }
 
 TEST(MissionStateMachine, GoesHomeWhenAllSamplesAreCollected) {
-    MissionParams p;
+    MissionParams p = OneSightingConfirms();
     p.expected_samples = 1;
     MissionStateMachine m = Exploring(p);
     MissionInputs in = At(2.0);
@@ -179,7 +187,7 @@ TEST(MissionStateMachine, GoesHomeWhenTheAreaIsCovered) {
 }
 
 TEST(MissionStateMachine, LeavesForHomeInTimeForTheBudget) {
-    MissionParams p;
+    MissionParams p = OneSightingConfirms();
     p.time_budget_s = 1000.0;
     p.return_speed_mps = 1.0;
     p.return_margin_s = 100.0;
@@ -196,7 +204,7 @@ TEST(MissionStateMachine, LeavesForHomeInTimeForTheBudget) {
 }
 
 TEST(MissionStateMachine, TimeBudgetInterruptsAnApproach) {
-    MissionParams p;
+    MissionParams p = OneSightingConfirms();
     p.time_budget_s = 100.0;
     p.return_margin_s = 10.0;
     MissionStateMachine m = Exploring(p);
@@ -220,6 +228,55 @@ TEST(MissionStateMachine, RecordsEveryTransitionWithItsReason) {
     EXPECT_EQ(m.events()[1].to, MissionState::kReturnHome);
     EXPECT_EQ(m.events()[1].reason, "area covered");
     EXPECT_STREQ(ToString(m.state()), "return-home");
+}
+
+TEST(MissionStateMachine, ALoneSightingDoesNotStartAnApproach) {
+    // Given the default rule (three sightings of one place within 3 s)
+    MissionStateMachine m = Exploring(MissionParams{});
+    MissionInputs in = At(2.0);
+    in.sightings = {{TimeFromSeconds(2.0), Eigen::Vector2d(4, 1), 1, 0.95}};
+    // When one frame sees a sample-like spot and later frames see nothing there
+    m.Step(in);
+    for (double t = 2.1; t < 8.0; t += 0.1) m.Step(At(t));
+    // Then the rover keeps exploring
+    EXPECT_EQ(m.state(), MissionState::kExplore);
+}
+
+TEST(MissionStateMachine, RepeatedSightingsOfOnePlaceConfirmASample) {
+    MissionStateMachine m = Exploring(MissionParams{});
+    // Given the same sample seen in three frames, from slightly different
+    // places (pose and range noise), twice as a ball and once as a cube
+    const double xs[] = {4.0, 4.3, 3.8};
+    const int classes[] = {1, 1, 4};
+    for (int i = 0; i < 3; ++i) {
+        MissionInputs in = At(2.0 + 0.1 * i);
+        in.sightings = {{in.now, Eigen::Vector2d(xs[i], 1.0), classes[i], 0.9}};
+        m.Step(in);
+        if (i < 2) {
+            EXPECT_EQ(m.state(), MissionState::kExplore) << "sighting " << i;
+        }
+    }
+    // Then the third starts the approach to their mean, with the majority class
+    ASSERT_EQ(m.state(), MissionState::kApproach);
+    MissionInputs in = At(2.3);
+    in.servo = ServoOutcome::kTracking;
+    const MissionCommand cmd = m.Step(in);
+    ASSERT_TRUE(cmd.servo_target);
+    EXPECT_NEAR(cmd.servo_target->position_m.x(), 4.033, 1e-3);
+    EXPECT_EQ(cmd.servo_target->class_id, 1);
+}
+
+TEST(MissionStateMachine, SightingsOfTwoPlacesDoNotAddUp) {
+    MissionStateMachine m = Exploring(MissionParams{});
+    // Given two different spots 3 m apart, each seen twice
+    for (int i = 0; i < 2; ++i) {
+        MissionInputs in = At(2.0 + 0.1 * i);
+        in.sightings = {{in.now, Eigen::Vector2d(4, 0), 2, 0.9},
+                        {in.now, Eigen::Vector2d(4, 3), 2, 0.9}};
+        m.Step(in);
+    }
+    // Then neither is confirmed
+    EXPECT_EQ(m.state(), MissionState::kExplore);
 }
 
 }  // namespace

@@ -1,0 +1,58 @@
+#pragma once
+// Runs the built `forager` executable (or any command) as a user would from a
+// shell, for the integration tests that check command lines, exit codes and
+// files. RunForager needs FORAGER_EXECUTABLE, which a test folder's
+// tests.cmake defines.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace forager::testing {
+
+struct ForagerResult {
+    int exit_code = -1;  // -1: not started, or ended by a signal
+    std::string output;  // stdout and stderr together, in order
+};
+
+// `command` through /bin/sh, its stderr merged into the captured stdout.
+inline ForagerResult RunShell(const std::string& command) {
+    ForagerResult result;
+    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+    if (!pipe) return result;
+    std::array<char, 4096> buffer{};
+    while (std::fgets(buffer.data(), static_cast<int>(buffer.size()), pipe)) {
+        result.output += buffer.data();
+    }
+    const int status = pclose(pipe);
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return result;
+}
+
+#ifdef FORAGER_EXECUTABLE
+inline ForagerResult RunForager(const std::string& arguments) {
+    return RunShell(std::string(FORAGER_EXECUTABLE) + " " + arguments);
+}
+#endif
+
+// An empty folder <tmp>/forager-<suite>-<name>, emptied first so a test never
+// sees the files of an earlier run.
+inline std::filesystem::path FreshTempDir(const std::string& suite, const std::string& name) {
+    const auto dir = std::filesystem::temp_directory_path() / ("forager-" + suite + "-" + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+inline std::string ReadWholeFile(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+}  // namespace forager::testing
