@@ -367,7 +367,8 @@ int RunStack(const StackRun& run) {
           << "\", \"faults\": " << st.recording_faults
           << ", \"total_bytes\": " << recorder.total_bytes()
           << ", \"open_error\": " << JsonText(recording_open_error)
-          << ", \"close_error\": " << JsonText(recording_closed.ok() ? "" : recording_closed.message())
+          << ", \"close_error\": "
+          << JsonText(recording_closed.ok() ? "" : recording_closed.message())
           << ",\n    \"lidar\": "
           << StreamJson(recorder.lidar_counters(), lidar_state, recorder.lidar_error())
           << ",\n    \"imu\": "

@@ -33,7 +33,7 @@ DetectionCascade::DetectionCascade(const CascadeParams& params, SampleClassifier
     : params_(params),
       classifier_(std::move(classifier)),
       presence_(std::move(presence)),
-      saliency_computer_(params.saliency_method),
+      saliency_computer_(params.saliency_method, params.saliency),
       localizer_(params.localization) {}
 
 const cv::Mat& DetectionCascade::ComputeSaliency(const cv::Mat& bgr) {
@@ -122,7 +122,7 @@ std::optional<DetectionClass> CandidateLabel(const BlobCandidate& candidate,
 
 DetectorTrainer::DetectorTrainer(const DetectorTrainingParams& params)
     : params_(params),
-      saliency_computer_(params.cascade.saliency_method),
+      saliency_computer_(params.cascade.saliency_method, params.cascade.saliency),
       localizer_(params.cascade.localization) {}
 
 void DetectorTrainer::AddImage(const cv::Mat& bgr, const std::vector<LabelledObject>& objects) {

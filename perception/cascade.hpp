@@ -34,7 +34,13 @@
 namespace forager::perception {
 
 struct CascadeParams {
-    SaliencyMethod saliency_method = SaliencyMethod::kFt;  // the paper's choice (Table 3)
+    // The paper picks FT by Table 3; on our frames (small samples, sky, large
+    // ground patches) FT's global mean makes the patches salient and the
+    // samples not, and FTL (FT against the local surround) gives the best
+    // presence F1 and cascade F1 of the methods at about FT's cost
+    // (bench-perception.json), so it is the default.
+    SaliencyMethod saliency_method = SaliencyMethod::kFtl;
+    SaliencyParams saliency;
     bool use_presence = true;  // false: every frame goes to localization ('No PD')
     LocalizationParams localization;
     // A candidate whose most probable class is a sample class is reported

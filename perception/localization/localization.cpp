@@ -183,6 +183,12 @@ bool Localizer::Refine(const cv::Mat& bgr, const Component& component, BlobCandi
         }
     }
 
+    if (!p.edge_refinement) {
+        candidate->mask = saliency_mask_.clone();
+        candidate->refined = false;
+        return Finish(roi, candidate);
+    }
+
     // Edges of Y, Cb and Cr, each bilateral-filtered and sharpened, OR-ed.
     edges_or_.create(roi.size(), CV_8UC1);
     edges_or_.setTo(0);
@@ -241,7 +247,10 @@ bool Localizer::Refine(const cv::Mat& bgr, const Component& component, BlobCandi
         candidate->mask = saliency_mask_.clone();
         candidate->refined = false;
     }
+    return Finish(roi, candidate);
+}
 
+bool Localizer::Finish(const cv::Rect& roi, BlobCandidate* candidate) {
     const cv::Moments m = cv::moments(candidate->mask, true);
     if (m.m00 <= 0.0) return false;
     candidate->centre_x_px = roi.x + m.m10 / m.m00;

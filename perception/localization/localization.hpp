@@ -10,7 +10,8 @@
 //      object split into fragments gives one candidate, not several.
 //   3. Blobs with an area under A_low, or a box wider than B_Xmax or taller
 //      than B_Ymax (fractions of the image), are dropped.
-//   4. Per candidate, in a region of interest around its box: YCbCr,
+//   4. Per candidate, in a region of interest around its box: YCbCr, and
+//      when edge_refinement is on (off by default, see the parameter):
 //      bilateral filtering and sharpening of each channel, Canny on Y, Cb and
 //      Cr combined by OR; the closed edge map is filled and the filled region
 //      that overlaps the saliency blob most is the refined blob (the saliency
@@ -32,7 +33,11 @@
 namespace forager::perception {
 
 struct LocalizationParams {
-    double nu = 0.86;               // nu: binarisation threshold Delta = nu * S_max (3.3.2)
+    // nu: binarisation threshold Delta = nu * S_max (3.3.2). The paper's 0.86
+    // is its Figure 12 optimum for its saliency maps; ours is the optimum of
+    // the same sweep for the FTL maps, chosen on the training environments
+    // of each leave-one-environment-out fold (bench-perception.json).
+    double nu = 0.4;
     double ignore_fraction = 0.3;   // saliency under 0.3 * S_max is never an object (3.3.2)
     int min_saliency_max = 8;       // S_max under this (a flat map, 0..255): no candidates
     int a_low_px = 5;               // A_low: minimum blob area (3.3.2)
@@ -40,6 +45,13 @@ struct LocalizationParams {
     double b_y_max_fraction = 0.30;  // B_Ymax: tallest box, fraction of the image height
     int nms_radius_px = 6;          // fragments closer than this to a stronger blob join it
     int max_candidates = 12;        // strongest (by peak saliency) kept per frame
+    // Step 4's edge refinement. Off by default, a deviation from the paper:
+    // on our frames the closed Canny outlines around a sample of a few
+    // hundred pixels take in its shadow and the neighbouring ground texture,
+    // and the classifier sees their colours; the saliency blob itself
+    // classifies better (cascade precision and recall both higher). Off, the
+    // candidate's mask is the saliency blob and the bilateral/Canny work is skipped.
+    bool edge_refinement = false;
     // Region of interest for refinement: the box grown by this fraction of
     // its size on each side, at least roi_min_margin_px.
     double roi_margin_fraction = 0.5;
@@ -109,6 +121,8 @@ class Localizer {
     };
 
     bool Refine(const cv::Mat& bgr, const Component& component, BlobCandidate* candidate);
+    // Centroid, box and shape of candidate->mask (in roi); false for an empty mask.
+    bool Finish(const cv::Rect& roi, BlobCandidate* candidate);
 
     LocalizationParams params_;
     cv::Mat binary_;

@@ -7,7 +7,7 @@ namespace forager::perception {
 namespace {
 
 constexpr const char* kFormatTag = "forager-presence-detector";
-constexpr int kFormatVersion = 1;
+constexpr int kFormatVersion = 2;  // 1: no log_histogram fields, basis in double text
 
 bool AllFinite(const cv::Mat& m) { return cv::checkRange(m, true, nullptr, -1e300, 1e300); }
 
@@ -75,9 +75,14 @@ bool PresenceDetector::Train(const cv::Mat& features, const std::vector<bool>& l
     if (!(params_.prior_present > 0.0 && params_.prior_present < 1.0)) {
         return fail("prior_present must be in (0, 1)");
     }
+    if (params_.log_histogram && !(params_.log_floor > 0.0)) return fail("log_floor must be > 0");
     cv::Mat m;  // eq. 9: the feature matrix M, one training vector per row
     features.convertTo(m, CV_64F);
     if (!AllFinite(m)) return fail("features hold non-finite values");
+    if (params_.log_histogram) {
+        m = cv::max(m, 0.0) + params_.log_floor;
+        cv::log(m, m);
+    }
 
     // Eq. 10: the d principal components holding retained_variance of the variance.
     cv::PCA pca(m, cv::noArray(), cv::PCA::DATA_AS_ROW, params_.retained_variance);
@@ -105,7 +110,10 @@ bool PresenceDetector::Train(const cv::Mat& features, const std::vector<bool>& l
         if (!Factor(&model)) return fail("a class covariance is not positive definite");
     }
     pca_mean_ = pca.mean.clone();
-    eigenvectors_ = pca.eigenvectors.clone();
+    // Rounded to float as Serialize stores it, so a read-back model predicts exactly the same.
+    cv::Mat basis;
+    pca.eigenvectors.convertTo(basis, CV_32F);
+    basis.convertTo(eigenvectors_, CV_64F);
     present_ = models[0];
     absent_ = models[1];
     trained_ = true;
@@ -145,7 +153,8 @@ PresenceResult PresenceDetector::Predict(const cv::Mat& feature) const {
         const double x =
             feature.depth() == CV_32F ? feature.ptr<float>()[j] : feature.ptr<double>()[j];
         if (!std::isfinite(x)) return neutral;
-        centred[static_cast<std::size_t>(j)] = x - mean[j];
+        const double v = params_.log_histogram ? std::log(std::max(x, 0.0) + params_.log_floor) : x;
+        centred[static_cast<std::size_t>(j)] = v - mean[j];
     }
     // Eq. 10: Z = P_d^T (X - mean).
     std::array<double, kSaliencyHistogramBins> z{};
@@ -180,9 +189,16 @@ std::string PresenceDetector::Serialize() const {
     fs << "retained_variance" << params_.retained_variance;
     fs << "prior_present" << params_.prior_present;
     fs << "covariance_regularisation" << params_.covariance_regularisation;
+    fs << "log_histogram" << (params_.log_histogram ? 1 : 0);
+    fs << "log_floor" << params_.log_floor;
     if (trained_) {
         fs << "pca_mean" << pca_mean_;
-        fs << "pca_eigenvectors" << eigenvectors_;
+        // The basis is most of the model: float text (9 digits) halves it, and
+        // is plenty for unit basis vectors (projections good to 1e-7 relative);
+        // the class statistics stay double, the covariances are checked for symmetry on reading.
+        cv::Mat basis;
+        eigenvectors_.convertTo(basis, CV_32F);
+        fs << "pca_eigenvectors" << basis;
         fs << "present_mean" << present_.mean;
         fs << "present_covariance" << present_.covariance;
         fs << "absent_mean" << absent_.mean;
@@ -221,8 +237,9 @@ std::optional<PresenceDetector> PresenceDetector::Deserialize(const std::string&
             return fail(std::string("missing or wrong 'format' (expected ") + kFormatTag + ")");
         }
         double version = 0.0, trained = 0.0;
-        if (!read_real("version", &version) || version != kFormatVersion) {
-            return fail("unsupported 'version' (expected " + std::to_string(kFormatVersion) + ")");
+        if (!read_real("version", &version) || (version != 1.0 && version != kFormatVersion)) {
+            return fail("unsupported 'version' (expected 1 or " + std::to_string(kFormatVersion) +
+                        ")");
         }
         PresenceParams params;
         if (!read_real("retained_variance", &params.retained_variance) ||
@@ -236,6 +253,19 @@ std::optional<PresenceDetector> PresenceDetector::Deserialize(const std::string&
         if (!read_real("covariance_regularisation", &params.covariance_regularisation) ||
             params.covariance_regularisation < 0.0) {
             return fail("'covariance_regularisation' missing or negative");
+        }
+        if (version == 1.0) {
+            params.log_histogram = false;  // version 1 models are of the raw histogram
+        } else {
+            double log_histogram = 0.0;
+            if (!read_real("log_histogram", &log_histogram) ||
+                (log_histogram != 0.0 && log_histogram != 1.0)) {
+                return fail("'log_histogram' missing or not 0/1");
+            }
+            params.log_histogram = log_histogram == 1.0;
+            if (!read_real("log_floor", &params.log_floor) || !(params.log_floor > 0.0)) {
+                return fail("'log_floor' missing or not positive");
+            }
         }
         if (!read_real("trained", &trained) || (trained != 0.0 && trained != 1.0)) {
             return fail("'trained' missing or not 0/1");

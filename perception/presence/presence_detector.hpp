@@ -3,7 +3,7 @@
 // object of interest at all? The feature is the 256-bin histogram of the
 // image's saliency map (eq. 8: x_j = p(s = j | Omega_i)), reduced by PCA to
 // the d principal components that keep 95 % of the training variance
-// (eq. 9-10), and classified by a Gaussian Bayes classifier with the
+// (eq. 9-10; optionally of the log histogram, PresenceParams::log_histogram), and classified by a Gaussian Bayes classifier with the
 // minimum-error-rate discriminant (eq. 11-13), Omega_w = object present,
 // Omega_w-bar = background only.
 //
@@ -27,6 +27,14 @@ struct PresenceParams {
     // projected training data: keeps Sigma_i invertible when a class is tight
     // along a component.
     double covariance_regularisation = 1e-3;
+    // PCA and the Bayes classifier see ln(x_j + log_floor) instead of x_j: a
+    // deviation from eq. 8-10. A sample of a few hundred pixels in a 640x480
+    // frame moves only the sparse high-saliency bins, whose probabilities
+    // are 1e-4 or less; on raw probabilities the 95 % of variance lies in the
+    // dense low bins and PCA drops the bins that tell. The floor keeps empty
+    // bins finite. Off gives the paper's feature exactly.
+    bool log_histogram = true;
+    double log_floor = 1e-5;
 };
 
 struct PresenceResult {
@@ -62,7 +70,8 @@ class PresenceDetector {
     // Histogram and Predict in one; uses an internal buffer (not thread-safe).
     PresenceResult PredictMap(const cv::Mat& saliency_u8);
 
-    // YAML text (cv::FileStorage). Deserialize checks every field (format tag,
+    // YAML text (cv::FileStorage; format version 2, the PCA basis in float).
+    // Deserialize reads versions 1 and 2 and checks every field (format tag,
     // version, matrix shapes, finite values, positive-definite covariances)
     // and says what is wrong in *error.
     std::string Serialize() const;

@@ -21,6 +21,8 @@ const char* ToString(SaliencyMethod method) {
             return "lc";
         case SaliencyMethod::kSr:
             return "sr";
+        case SaliencyMethod::kFtl:
+            return "ftl";
     }
     return "?";
 }
@@ -40,6 +42,7 @@ struct SaliencyComputer::Buffers {
     std::optional<internal::RcSaliency> rc;
     std::optional<internal::LcSaliency> lc;
     std::optional<internal::SrSaliency> sr;
+    std::optional<internal::FtlSaliency> ftl;
 };
 
 SaliencyComputer::SaliencyComputer(SaliencyMethod method)
@@ -65,6 +68,9 @@ SaliencyComputer::SaliencyComputer(SaliencyMethod method, const SaliencyParams& 
             break;
         case SaliencyMethod::kSr:
             buffers_->sr.emplace(params);
+            break;
+        case SaliencyMethod::kFtl:
+            buffers_->ftl.emplace(params);
             break;
     }
 }
@@ -96,6 +102,9 @@ void SaliencyComputer::Compute(const cv::Mat& bgr, cv::Mat& saliency_u8) {
             break;
         case SaliencyMethod::kSr:
             buffers_->sr->Compute(bgr, saliency_u8);
+            break;
+        case SaliencyMethod::kFtl:
+            buffers_->ftl->Compute(bgr, saliency_u8);
             break;
     }
 }

@@ -18,14 +18,24 @@ enum class SaliencyMethod {
     kRc,  // region contrast, Cheng et al. 2011
     kLc,  // luminance contrast, Zhai and Shah 2006
     kSr,  // spectral residual, Hou and Zhang 2007
+    // FT with a local surround: the distance of each (blurred) pixel's Lab
+    // colour to the nearest of eight surrounding window means instead of to
+    // the one image mean. Ours, not the paper's: for samples of a few hundred
+    // pixels on ground of several large patches under a sky, the image mean
+    // is a colour no part of the image has (every patch and the sky become
+    // salient and the sample does not); the nearest surround makes a pixel
+    // salient only when it differs from its surroundings on every side, so
+    // straight patch borders and the horizon (one side alike) drop out while
+    // a blob smaller than the offset stays.
+    kFtl,
 };
 
 inline constexpr SaliencyMethod kAllSaliencyMethods[] = {
     SaliencyMethod::kFt, SaliencyMethod::kIt, SaliencyMethod::kHc,
-    SaliencyMethod::kRc, SaliencyMethod::kLc, SaliencyMethod::kSr,
+    SaliencyMethod::kRc, SaliencyMethod::kLc, SaliencyMethod::kSr, SaliencyMethod::kFtl,
 };
 
-// "ft", "it", "hc", "rc", "lc", "sr" (lower case, as in config and bench keys).
+// "ft", "it", "hc", "rc", "lc", "sr", "ftl" (lower case, as in config and bench keys).
 const char* ToString(SaliencyMethod method);
 std::optional<SaliencyMethod> ParseSaliencyMethod(std::string_view name);
 
@@ -35,6 +45,19 @@ std::optional<SaliencyMethod> ParseSaliencyMethod(std::string_view name);
 struct SaliencyParams {
     // FT (Achanta 2009): the 5x5 binomial blur of the paper.
     int ft_blur_kernel_px = 5;
+    // FTL: the surround windows (ftl_window_px square, box means) centred
+    // ftl_offset_px away from the pixel along the 8 compass directions; the
+    // blur is FT's. A blob narrower than about 2 * offset - window keeps its
+    // saliency; the defaults suit samples of 3 to 25 px across at 640x480.
+    int ftl_window_px = 15;
+    int ftl_offset_px = 14;
+    // Weight of the L difference against a and b: below 1, a shadow (darker,
+    // nearly the chroma of its ground) stands out less than a coloured sample.
+    double ftl_luma_weight = 0.5;
+    // Scales (1..4): levels of a Gaussian pyramid (each half the size of the
+    // one before, same window and offset in its pixels, so twice the reach);
+    // the map is the largest of the levels' maps, upsampled.
+    int ftl_scales = 2;
     // HC/RC (Cheng 2011): 12 levels per RGB channel, the most frequent colours
     // covering 95 % of the pixels kept, each colour's saliency smoothed over
     // the nearest quarter of the kept colours.

@@ -1,11 +1,13 @@
 // FT (Achanta et al. 2009) and LC (Zhai and Shah 2006): both reduce to a
 // per-pixel table lookup after one statistic of the whole image (the mean
 // Lab colour, the grey-level histogram), so they cost a few passes over the
-// image.
+// image. FTL, FT against local surrounds, costs a box filter and eight
+// vectorisable passes per scale.
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "perception/saliency/internal/saliency_methods.hpp"
@@ -81,6 +83,92 @@ void LcSaliency::Compute(const cv::Mat& bgr, cv::Mat& out_u8) {
         lut_.at<std::uint8_t>(0, k) = static_cast<std::uint8_t>(std::lround(v));
     }
     cv::LUT(grey_, lut_, out_u8);
+}
+
+}  // namespace forager::perception::internal
+
+namespace forager::perception::internal {
+
+void FtlSaliency::SurroundContrast(const cv::Mat* planes, cv::Mat* surround, cv::Mat& out_sq) {
+    const int window = std::max(1, params_.ftl_window_px) | 1;
+    for (int c = 0; c < 3; ++c) {
+        cv::boxFilter(planes[c], surround[c], CV_32F, cv::Size(window, window), cv::Point(-1, -1),
+                      true, cv::BORDER_REFLECT);
+    }
+    const int rows = planes[0].rows, cols = planes[0].cols;
+    const int off = std::min(std::max(1, params_.ftl_offset_px), std::max(1, cols / 2 - 1));
+    out_sq.create(planes[0].size(), CV_32FC1);
+    for (int y = 0; y < rows; ++y) {
+        const float* p[3] = {planes[0].ptr<float>(y), planes[1].ptr<float>(y),
+                             planes[2].ptr<float>(y)};
+        float* s = out_sq.ptr<float>(y);
+        std::fill(s, s + cols, std::numeric_limits<float>::max());
+        for (int oy = -1; oy <= 1; ++oy) {
+            const int sy = std::clamp(y + oy * off, 0, rows - 1);
+            const float* q[3] = {surround[0].ptr<float>(sy), surround[1].ptr<float>(sy),
+                                 surround[2].ptr<float>(sy)};
+            for (int ox = -1; ox <= 1; ++ox) {
+                if (ox == 0 && oy == 0) continue;  // the pixel's own window is no surround
+                const int dx = ox * off;
+                // Columns whose surround column x + dx lies inside the row: a
+                // constant shift (vectorises); the rest clamp to the border.
+                const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
+                auto at = [&](int x) {
+                    const int sx = std::clamp(x + dx, 0, cols - 1);
+                    const float dl = p[0][x] - q[0][sx], da = p[1][x] - q[1][sx],
+                                db = p[2][x] - q[2][sx];
+                    s[x] = std::min(s[x], dl * dl + da * da + db * db);
+                };
+                for (int x = 0; x < x0; ++x) at(x);
+                const float* q0 = q[0] + dx;
+                const float* q1 = q[1] + dx;
+                const float* q2 = q[2] + dx;
+                const float* p0 = p[0];
+                const float* p1 = p[1];
+                const float* p2 = p[2];
+                for (int x = x0; x < x1; ++x) {
+                    const float dl = p0[x] - q0[x], da = p1[x] - q1[x], db = p2[x] - q2[x];
+                    s[x] = std::min(s[x], dl * dl + da * da + db * db);
+                }
+                for (int x = std::max(x1, x0); x < cols; ++x) at(x);
+            }
+        }
+    }
+}
+
+void FtlSaliency::Compute(const cv::Mat& bgr, cv::Mat& out_u8) {
+    const int k = params_.ft_blur_kernel_px | 1;
+    if (k < 3) {
+        bgr.copyTo(blurred_);
+    } else {
+        cv::GaussianBlur(bgr, blurred_, cv::Size(k, k), 0.0, 0.0, cv::BORDER_REPLICATE);
+    }
+    cv::cvtColor(blurred_, lab_, cv::COLOR_BGR2Lab);
+    cv::split(lab_, lab_u8_);
+    // Lab units (8-bit L is L * 255 / 100), L weighted; one plane per channel
+    // so that the per-offset passes below run over contiguous floats.
+    const double luma_scale = (100.0 / 255.0) * params_.ftl_luma_weight;
+    for (int c = 0; c < 3; ++c) {
+        lab_u8_[c].convertTo(plane_[c], CV_32F, c == 0 ? luma_scale : 1.0);
+    }
+    // Scale 0 at full resolution; each further scale on the image halved
+    // again (a pyramid) with the same window and offset in its own pixels, so
+    // a sample larger than the first offset keeps its inside salient at a
+    // coarser scale, at a quarter of the cost per scale.
+    // Every level keeps its own buffers: a buffer that changed size every
+    // frame would be reallocated, and fresh pages cost more than the work.
+    SurroundContrast(plane_, surround_[0], map_);
+    const int scales = std::clamp(params_.ftl_scales, 1, kMaxScales);
+    for (int scale = 1; scale < scales; ++scale) {
+        const cv::Mat* from = scale == 1 ? plane_ : coarse_[scale - 1];
+        if (from[0].cols < 4 || from[0].rows < 4) break;  // no coarser level worth it
+        for (int c = 0; c < 3; ++c) cv::pyrDown(from[c], coarse_[scale][c]);
+        SurroundContrast(coarse_[scale], surround_[scale], scale_map_[scale]);
+        cv::resize(scale_map_[scale], scale_up_, map_.size(), 0, 0, cv::INTER_LINEAR);
+        cv::max(map_, scale_up_, map_);
+    }
+    cv::sqrt(map_, map_);
+    NormaliseToU8(map_, out_u8);
 }
 
 }  // namespace forager::perception::internal

@@ -30,6 +30,26 @@ class FtSaliency {
     cv::Mat blurred_, lab_, map_;
 };
 
+// FT with a local surround (SaliencyMethod::kFtl): S(x, y) = min_k
+// || I_whc(x, y) - B(x + o_k, y + o_k') || in Lab, B the box mean of I_whc
+// over ftl_window_px, o the 8 compass offsets of ftl_offset_px (clamped to
+// the image); with ftl_scales > 1 the largest of that at each level of a
+// Gaussian pyramid (each level upsampled to the image).
+class FtlSaliency {
+  public:
+    explicit FtlSaliency(const SaliencyParams& p) : params_(p) {}
+    void Compute(const cv::Mat& bgr, cv::Mat& out_u8);
+
+  private:
+    // Squared distance to the nearest surround of three Lab planes, into out_sq.
+    void SurroundContrast(const cv::Mat* planes, cv::Mat* surround, cv::Mat& out_sq);
+
+    static constexpr int kMaxScales = 4;
+    SaliencyParams params_;
+    cv::Mat blurred_, lab_, lab_u8_[3], plane_[3], map_, scale_up_;
+    cv::Mat coarse_[kMaxScales][3], surround_[kMaxScales][3], scale_map_[kMaxScales];
+};
+
 // Luminance contrast (Zhai and Shah 2006): S(I_k) = sum_n f_n |I_k - a_n|
 // over the grey-level histogram, evaluated once per grey level.
 class LcSaliency {

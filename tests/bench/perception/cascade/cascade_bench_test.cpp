@@ -2,7 +2,11 @@
 // leave-one-environment-out 3-fold cross-validation on the simulator's data
 // set (train on two environments, test on the third), with and without
 // presence detection; localization within 20 px of the true centre; per-frame
-// stage times at 640x480 on one core.
+// stage times at 640x480 on one core. Times are thread CPU time
+// (CLOCK_THREAD_CPUTIME_ID), not wall time: on a machine shared with other
+// work, wall time measures the other work. The pipeline is the defaults of
+// CascadeParams (saliency method FTL, nu, no edge refinement) and of the
+// presence and classifier params, the same that forager train-detector uses.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -258,6 +262,7 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
     };
     put("pd", pd);
     put("nopd", nopd);
+    json.Set("cascade.nu", cascade_params.localization.nu);
     json.Set("time.localization_ms_median", bench::Median(t_loc));
     json.Set("time.classification_ms_median", bench::Median(t_cls));
     json.Set("time.cascade_background_ms_median", bench::Median(t_bg));

@@ -27,7 +27,9 @@ struct Scene {
 TEST(Localization, GivenOneSalientDiscWhenLocalizedThenOneCandidateAtItsCentre) {
     Scene s;
     s.Disc({300, 200}, 8, 255);
-    Localizer localizer;
+    LocalizationParams params;
+    params.edge_refinement = true;  // the paper's step 4
+    Localizer localizer(params);
     std::vector<BlobCandidate> c;
     localizer.Localize(s.bgr, s.saliency, &c);
     ASSERT_EQ(c.size(), 1u);
@@ -44,12 +46,28 @@ TEST(Localization, GivenOneSalientDiscWhenLocalizedThenOneCandidateAtItsCentre) 
     EXPECT_EQ(c[0].ycrcb.size(), c[0].roi.size());
 }
 
+TEST(Localization, GivenNoEdgeRefinementWhenLocalizedThenTheMaskIsTheSaliencyBlob) {
+    Scene s;
+    s.Disc({300, 200}, 8, 255);
+    Localizer localizer;  // defaults: edge_refinement off
+    std::vector<BlobCandidate> c;
+    localizer.Localize(s.bgr, s.saliency, &c);
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_FALSE(c[0].refined);
+    EXPECT_NEAR(c[0].centre_x_px, 300.0, 0.5);
+    EXPECT_NEAR(c[0].centre_y_px, 200.0, 0.5);
+    EXPECT_EQ(c[0].shape.area_px, static_cast<double>(cv::countNonZero(s.saliency == 255)));
+    EXPECT_EQ(c[0].mask.size(), c[0].roi.size());
+}
+
 TEST(Localization, GivenBlobsUnderNuTimesTheMaximumWhenLocalizedThenOnlyTheStrongOnesCount) {
     Scene s;
     s.Disc({100, 100}, 6, 255);
     s.Disc({400, 300}, 6, 204);     // under nu = 0.86
     s.Disc({500, 100}, 6, 230);     // over it
-    Localizer localizer;
+    LocalizationParams paper;
+    paper.nu = 0.86;  // the paper's value
+    Localizer localizer(paper);
     std::vector<BlobCandidate> c;
     localizer.Localize(s.bgr, s.saliency, &c);
     ASSERT_EQ(c.size(), 2u);
