@@ -187,7 +187,6 @@ bool CameraRenderer::RenderFromCamera(const Eigen::Isometry3d& world_from_camera
         node_rows_ = (height_ - 1 + kNodeStep - 1) / kNodeStep + 1;
         node_q_.resize(static_cast<std::size_t>(node_cols_) * node_rows_);
         node_sun_.resize(node_q_.size());
-        node_reach_.resize(static_cast<std::size_t>(node_cols_));
         column_weight_.resize(static_cast<std::size_t>(width_));
         for (int u = 0; u < width_; ++u) {
             const int ku = std::min(u / kNodeStep, node_cols_ - 2);
@@ -323,8 +322,8 @@ void CameraRenderer::RenderObjects(const Eigen::Matrix3f& r, const Vec3f& origin
         const Vec3f o_local = p.ToLocal(origin - p.center);
         for (int v = v0; v <= v1; ++v) {
             int row_u0 = u0, row_u1 = u1;
-            if (!row_span_of_sphere(c, radius, (static_cast<double>(v) - spec_.principal_y_px) * inv_f,
-                                 &row_u0, &row_u1)) {
+            const double yn = (static_cast<double>(v) - spec_.principal_y_px) * inv_f;
+            if (!row_span_of_sphere(c, radius, yn, &row_u0, &row_u1)) {
                 continue;
             }
             for (int u = row_u0; u <= row_u1; ++u) {
@@ -373,15 +372,15 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
     // horizontal reach from below (exactly for a level camera, nearly so
     // when rolled) and the march starts just short of it.
     const int nu = node_cols_, nv = node_rows_;
-    for (int k = 0; k < nu; ++k) node_reach_[static_cast<std::size_t>(k)] = 0.0f;
-    for (int jv = nv - 1; jv >= 0; --jv) {
-        const int v = NodePos(jv, height_);
-        for (int ku = 0; ku < nu; ++ku) {
-            const int u = NodePos(ku, width_);
+    // Node columns are independent of one another: split over the pool too.
+    ForRows(nu, [&](int ku) {
+        float reach = 0.0f;
+        const int u = NodePos(ku, width_);
+        for (int jv = nv - 1; jv >= 0; --jv) {
+            const int v = NodePos(jv, height_);
             const std::size_t i = static_cast<std::size_t>(v) * width_ + u;
             const Vec3f d = direction(i);
             const float dh = std::sqrt(d.x() * d.x() + d.y() * d.y());
-            float& reach = node_reach_[static_cast<std::size_t>(ku)];
             const float start = reach > 0.0f && dh > 1e-4f ? std::max(kNear_m, 0.99f * reach / dh) : kNear_m;
             const float t = march(d, start);
             reach = t > 0.0f ? t * dh : t_max * dh;
@@ -390,7 +389,7 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
             node_q_[n] = t > 0.0f ? 1.0f / (t * rays_[3 * i + 2]) : -1.0f;
             node_sun_[n] = t > 0.0f && s.shadows ? camera_internal::LargeCasterVisibility(s, origin + t * d) : 1.0f;
         }
-    }
+    });
 
     // 2. Every pixel: inside a block whose four corners hit ground at
     // similar depth, the hit is interpolated; elsewhere (horizon, hill

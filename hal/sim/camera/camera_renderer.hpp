@@ -173,7 +173,6 @@ class CameraRenderer {
     int node_rows_ = 0;
     std::vector<float> node_q_;      // 1 / (t r_z) per node; -1 for sky
     std::vector<float> node_sun_;    // sun visibility past large casters at the node's hit
-    std::vector<float> node_reach_;  // per node column: horizontal reach of the last hit
     std::vector<float> column_weight_; // per pixel column: weight towards the next node column
     std::vector<std::uint32_t> visible_prims_;
     std::vector<std::int32_t> truth_slot_;  // per object: index into truth_acc_, -1 when none
