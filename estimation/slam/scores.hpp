@@ -39,7 +39,12 @@ struct ScoreParams {
     // 0.1-0.28, growing with the distance to the scans the cells were built from, as a tree
     // shows other heights from farther away); a scan 0.3 m / 2 deg off scores 0.7-0.8.
     double epsilon_o = 0.6;
-    double min_height_sigma_m = 0.1;  // floor on sigma in eq. 4
+    // Floor on sigma in eq. 4. A cell that one or two beams hit has a height mean that moves
+    // with the viewpoint by up to half the HDL-32E's beam spacing (1.33 deg: 0.23 m at 20 m),
+    // and sigma 0: with a 0.1 m floor correctly registered scans of the waterloo-park field
+    // scored 1 - mean zeta = 0.3-0.58 a few metres from the keyframe (eq. 7 rejected them
+    // and the pose drifted on odometry); with 0.25 m they score 0.2-0.33.
+    double min_height_sigma_m = 0.25;
     // Cells with fewer scan points than this are not scored (N_o, N_n); 1 = every touched cell.
     int min_points_per_cell = 1;
     // Residual term of eq. 7: false, kappa_i / |gamma_i| (mean point-to-cell-mean distance);

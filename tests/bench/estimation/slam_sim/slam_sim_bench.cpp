@@ -239,8 +239,6 @@ RunResult RunOnce(Route route, const std::function<void(SpcSlamParams*)>& tune) 
     }
     SpcSlamParams slam = SlamParamsFromConfig(config);
     if (tune) tune(&slam);
-    if (const char* e = std::getenv("XP_MINPTS")) slam.scores.min_points_per_cell = std::atoi(e);
-    if (const char* e = std::getenv("XP_SIGMA")) slam.scores.min_height_sigma_m = std::atof(e);
     options.slam = slam;
 
     Autonomy autonomy(config, options, &rover, &log);
