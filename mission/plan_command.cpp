@@ -321,14 +321,17 @@ PolygonFile ReadPolygonFile(const fs::path& path, Coords coords,
     const auto text = ReadText(path, &error);
     if (!text) throw MapError{error};
     ParsedPolygons parsed;
-    const bool wkt = LooksLikeWkt(*text);
-    if (wkt) {
-        parsed = WktReader(*text).Parse();
-        parsed.lonlat = false;
-    } else if (TrimmedStart(*text).rfind('{', 0) == 0) {
-        parsed = ParseGeoJson(*text);
-    } else {
-        throw MapError{path.string() + ": neither GeoJSON nor WKT"};
+    try {
+        if (LooksLikeWkt(*text)) {
+            parsed = WktReader(*text).Parse();
+            parsed.lonlat = false;
+        } else if (TrimmedStart(*text).rfind('{', 0) == 0) {
+            parsed = ParseGeoJson(*text);
+        } else {
+            throw MapError{"neither GeoJSON nor WKT"};
+        }
+    } catch (const MapError& e) {
+        throw MapError{path.string() + ": " + e.message};
     }
     if (coords == Coords::kLonLat) parsed.lonlat = true;
     if (coords == Coords::kMetres) parsed.lonlat = false;
