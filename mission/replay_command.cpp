@@ -56,8 +56,8 @@ class TumTruth final : public GroundTruthSource {
             const double f = b.t_s > a.t_s ? (t - a.t_s) / (b.t_s - a.t_s) : 0.0;
             p.x_m = a.x_m + f * (b.x_m - a.x_m);
             p.y_m = a.y_m + f * (b.y_m - a.y_m);
-            p.yaw_rad = std::remainder(a.yaw_rad + f * std::remainder(b.yaw_rad - a.yaw_rad, 2 * M_PI),
-                                       2 * M_PI);
+            p.yaw_rad = std::remainder(
+                a.yaw_rad + f * std::remainder(b.yaw_rad - a.yaw_rad, 2 * M_PI), 2 * M_PI);
         }
         p.t_s = t;
         return p;
@@ -192,8 +192,8 @@ int ReplayCommand(const std::vector<std::string>& argv) {
     run.record = false;
     run.world = manifest.Get("sim_world");
     run.autonomy.boundary = ParseBoundary(manifest.Get("boundary_m"));
-    run.autonomy.expected_samples = static_cast<int>(
-        manifest.GetInt("expected_samples", config.mission.expected_samples));
+    run.autonomy.expected_samples =
+        static_cast<int>(manifest.GetInt("expected_samples", config.mission.expected_samples));
     if (have_truth) run.autonomy.truth = &truth;
     // The recorded run's span; without it the replay stops itself once the
     // recording has played, and this only bounds it.
@@ -207,8 +207,7 @@ int ReplayCommand(const std::vector<std::string>& argv) {
           << ", \"complete\": " << (r.complete ? "true" : "false")
           << ", \"damaged\": " << (r.Damaged() ? "true" : "false")
           << ", \"out_of_order\": " << r.out_of_order
-          << ", \"localisation_scored\": " << (have_truth ? "true" : "false")
-          << ", \"note\": "
+          << ", \"localisation_scored\": " << (have_truth ? "true" : "false") << ", \"note\": "
           << JsonText(have_truth ? "localisation error against the recorded run's "
                                    "trajectory_truth.tum; samples and coverage are not scored"
                                  : "no trajectory_truth.tum in the recorded run: localisation "
@@ -239,14 +238,15 @@ int ReplayCommand(const std::vector<std::string>& argv) {
             say("can", r.can);
             say("camera", r.camera);
         }
-        std::printf("replay: %llu lidar packets, %llu IMU chunks, %llu CAN frames, %llu camera "
-                    "frames delivered; %s\n",
-                    static_cast<unsigned long long>(c.lidar_packets),
-                    static_cast<unsigned long long>(c.imu_chunks),
-                    static_cast<unsigned long long>(c.can_frames),
-                    static_cast<unsigned long long>(c.camera_frames),
-                    have_truth ? "scored against the recorded truth trajectory"
-                               : "no truth trajectory: localisation error not scored");
+        std::printf(
+            "replay: %llu lidar packets, %llu IMU chunks, %llu CAN frames, %llu camera "
+            "frames delivered; %s\n",
+            static_cast<unsigned long long>(c.lidar_packets),
+            static_cast<unsigned long long>(c.imu_chunks),
+            static_cast<unsigned long long>(c.can_frames),
+            static_cast<unsigned long long>(c.camera_frames),
+            have_truth ? "scored against the recorded truth trajectory"
+                       : "no truth trajectory: localisation error not scored");
     };
     return RunStack(run);
 }

@@ -3,14 +3,14 @@
 #include <cmath>
 #include <utility>
 
-
 namespace forager::mission {
 
 namespace rec = drivers::recording;
 
 hal::Status ReplayCamera::Configure(const hal::CameraConfig& config) {
     if (!(config.frame_rate_hz > 0.0) || !std::isfinite(config.frame_rate_hz)) {
-        return hal::Status::Error("replay camera " + config.device + ": frame rate must be positive");
+        return hal::Status::Error("replay camera " + config.device +
+                                  ": frame rate must be positive");
     }
     rate_hz_ = config.frame_rate_hz;
     period_ = FromSeconds(1.0 / config.frame_rate_hz);
@@ -127,11 +127,10 @@ std::unique_ptr<ReplayHal> ReplayHal::Open(const std::string& folder,
         r->sim_.hal.cameras.push_back(std::move(camera));
     }
     ReplayHal* self = r.get();
-    r->sim_.world.clock->AddListener(
-        [self](MonotonicTime from, MonotonicTime to) {
-            (void)from;
-            self->OnAdvance(to);
-        });
+    r->sim_.world.clock->AddListener([self](MonotonicTime from, MonotonicTime to) {
+        (void)from;
+        self->OnAdvance(to);
+    });
     *status = hal::Status::Ok();
     return r;
 }

@@ -54,9 +54,9 @@ inline constexpr const char* kScheduleEndKey = "schedule_end_ns";
 // as with the sim cameras), so a grab at the recorded grab time gets the
 // recorded frame. A frame whose time is the sim camera's exposure time of its
 // sequence number since Start (start + k / rate, to the nanosecond) is
-// available from the sim's time of frame k + 1, computed the same way. Grab returns the newest available frame not yet returned
-// (older ones are counted as dropped); frames come from Push, held in a ring
-// of kSlots frames whose buffers are reused.
+// available from the sim's time of frame k + 1, computed the same way. Grab returns the newest
+// available frame not yet returned (older ones are counted as dropped); frames come from Push, held
+// in a ring of kSlots frames whose buffers are reused.
 class ReplayCamera final : public hal::Camera {
   public:
     static constexpr std::size_t kSlots = 4;
@@ -99,15 +99,15 @@ struct ReplayHalOptions {
 };
 
 struct ReplayCounters {
-    std::uint64_t lidar_packets = 0;   // payloads queued at a lidar socket
-    std::uint64_t imu_chunks = 0;      // received chunks queued at the serial link
-    std::uint64_t can_frames = 0;      // received frames queued at the CAN bus
-    std::uint64_t can_errors = 0;      // error events queued
-    std::uint64_t camera_frames = 0;   // frames handed to a ReplayCamera
-    std::uint64_t undelivered = 0;     // refused: no socket / port closed, queue full, bad camera
-    std::uint64_t rover_can_frames = 0;    // frames the rover sent (counted, not acted on)
-    std::uint64_t rover_imu_bytes = 0;     // bytes the rover wrote to the IMU
-    std::uint64_t recorded_sent = 0;   // recorded rover output passed over
+    std::uint64_t lidar_packets = 0;     // payloads queued at a lidar socket
+    std::uint64_t imu_chunks = 0;        // received chunks queued at the serial link
+    std::uint64_t can_frames = 0;        // received frames queued at the CAN bus
+    std::uint64_t can_errors = 0;        // error events queued
+    std::uint64_t camera_frames = 0;     // frames handed to a ReplayCamera
+    std::uint64_t undelivered = 0;       // refused: no socket / port closed, queue full, bad camera
+    std::uint64_t rover_can_frames = 0;  // frames the rover sent (counted, not acted on)
+    std::uint64_t rover_imu_bytes = 0;   // bytes the rover wrote to the IMU
+    std::uint64_t recorded_sent = 0;     // recorded rover output passed over
 };
 
 class ReplayHal {

@@ -37,7 +37,8 @@ void MixValue(std::uint64_t* h, const T& value) {
 void DigestScan(const velodyne::Scan& scan, DecodedDigest* d) {
     d->lidar_points += scan.size();
     MixValue(&d->lidar, static_cast<std::uint64_t>(scan.size()));
-    MixValue(&d->lidar, static_cast<std::uint8_t>((scan.starts_at_cut ? 1 : 0) | (scan.ends_at_cut ? 2 : 0)));
+    const int cut_flags = (scan.starts_at_cut ? 1 : 0) | (scan.ends_at_cut ? 2 : 0);
+    MixValue(&d->lidar, static_cast<std::uint8_t>(cut_flags));
     MixValue(&d->lidar, scan.stats.packets);
     const auto points = scan.points();
     for (std::size_t i = 0; i < points.size(); i += 16) {
@@ -394,8 +395,8 @@ void Rover::LidarPackets(MonotonicTime now) {
         }
         const std::span<const std::uint8_t> payload(datagram_.data(), info.size);
         if (recorder_) {
-            Recorded(recorder_->RecordLidar(payload, static_cast<std::uint16_t>(config_.lidar.data_port),
-                                            info.receive_time));
+            const auto port = static_cast<std::uint16_t>(config_.lidar.data_port);
+            Recorded(recorder_->RecordLidar(payload, port, info.receive_time));
         }
         const velodyne::Detection& d = lidar_detector_.detection();
         if (!d.decided()) {

@@ -26,9 +26,9 @@ std::string RunHelp();
 // the report files, timing, maps; with `record`, the raw recording in
 // <run_dir>/recording, drivers/recording/run_files.hpp).
 struct StackRun {
-    const char* command = "run";       // for messages: "forager <command>: ..."
+    const char* command = "run";  // for messages: "forager <command>: ..."
     const RoverConfig* config = nullptr;
-    std::string config_yaml;           // the effective configuration, saved as config.yaml
+    std::string config_yaml;  // the effective configuration, saved as config.yaml
     hal::Hal* hal = nullptr;
     hal::Logger* log = nullptr;
     std::filesystem::path run_dir;

@@ -5,7 +5,6 @@
 #include <sys/wait.h>
 
 #include <array>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -103,11 +102,11 @@ void ExpectSameDecodedMessages(const std::string& recorded, const std::string& r
     const std::string b = Section(replayed, "streams");
     ASSERT_FALSE(a.empty()) << recorded;
     ASSERT_FALSE(b.empty()) << replayed;
-    for (const char* key :
-         {"lidar_packets", "lidar_position_packets", "scans", "full_revolutions", "lidar_points",
-          "lidar_digest", "imu_bytes", "imu_samples", "imu_digest", "can_frames",
-          "odometry_messages", "odometry_digest"}) {
-        EXPECT_EQ(Value(a, key), Value(b, key)) << key << "\nrecorded: " << a << "\nreplayed: " << b;
+    for (const char* key : {"lidar_packets", "lidar_position_packets", "scans", "full_revolutions",
+                            "lidar_points", "lidar_digest", "imu_bytes", "imu_samples",
+                            "imu_digest", "can_frames", "odometry_messages", "odometry_digest"}) {
+        EXPECT_EQ(Value(a, key), Value(b, key))
+            << key << "\nrecorded: " << a << "\nreplayed: " << b;
     }
 }
 
@@ -116,9 +115,10 @@ class ReplayTest : public ::testing::Test {
     // One recorded run of the tiny world, shared by the tests that replay it.
     static void SetUpTestSuite() {
         run_dir_ = new fs::path(FreshTempDir("replay", "recorded") / "run");
-        result_ = new ForagerResult(RunForager(
-            "run --config " + Config() + " --hal sim --world tiny --no-cameras --quiet "
-            "--duration-s 6 --out " + run_dir_->string()));
+        result_ = new ForagerResult(RunForager("run --config " + Config() +
+                                               " --hal sim --world tiny --no-cameras --quiet "
+                                               "--duration-s 6 --out " +
+                                               run_dir_->string()));
     }
     static void TearDownTestSuite() {
         delete run_dir_;
@@ -155,8 +155,8 @@ TEST_F(ReplayTest, RunWritesTheRawRecordingAndReportsIt) {
 
 TEST_F(ReplayTest, ReplayDecodesTheSameMessagesAndEstimatesTheSameTrajectory) {
     const fs::path out = FreshTempDir("replay", "replayed") / "run";
-    const ForagerResult r = RunForager("replay " + run_dir_->string() + " -o " + out.string() +
-                                       " --quiet");
+    const ForagerResult r =
+        RunForager("replay " + run_dir_->string() + " -o " + out.string() + " --quiet");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const std::string recorded = ReadWholeFile(*run_dir_ / "report.json");
     const std::string replayed = ReadWholeFile(out / "report.json");
@@ -207,8 +207,8 @@ TEST_F(ReplayTest, TruncatedPcapReplaysUpToTheDamageAndSaysSo) {
     fs::resize_file(pcap, size / 2 + 7);
 
     const fs::path out = FreshTempDir("replay", "damaged-out") / "run";
-    const ForagerResult r = RunForager("replay " + damaged.string() + " -o " + out.string() +
-                                       " --quiet");
+    const ForagerResult r =
+        RunForager("replay " + damaged.string() + " -o " + out.string() + " --quiet");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find("lidar stream truncated"), std::string::npos) << r.output;
     const std::string report = ReadWholeFile(out / "report.json");
@@ -235,7 +235,8 @@ TEST(Replay, NoRecordLeavesTheRecordingOut) {
     const fs::path out = FreshTempDir("replay", "no-record") / "run";
     const ForagerResult r = RunForager("run --config " + Config() +
                                        " --hal sim --world tiny --no-cameras --quiet --no-record "
-                                       "--duration-s 1 --out " + out.string());
+                                       "--duration-s 1 --out " +
+                                       out.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_FALSE(fs::exists(out / "recording"));
     EXPECT_TRUE(Section(ReadWholeFile(out / "report.json"), "recording").empty());
@@ -247,9 +248,10 @@ TEST(Replay, NoRecordLeavesTheRecordingOut) {
 TEST(Replay, CameraFramesAtADecimationReplayThroughTheCameras) {
     const fs::path dir = FreshTempDir("replay", "cameras");
     const fs::path run = dir / "run";
-    const ForagerResult r = RunForager(
-        "run --config " + Config() + " --hal sim --world tiny --quiet --duration-s 1 "
-        "--set recording.camera_decimation=4 --out " + run.string());
+    const ForagerResult r = RunForager("run --config " + Config() +
+                                       " --hal sim --world tiny --quiet --duration-s 1 "
+                                       "--set recording.camera_decimation=4 --out " +
+                                       run.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const std::string recorded = ReadWholeFile(run / "report.json");
     const std::string camera = Section(Section(recorded, "recording"), "camera");
@@ -262,14 +264,14 @@ TEST(Replay, CameraFramesAtADecimationReplayThroughTheCameras) {
     EXPECT_TRUE(fs::exists(run / "recording" / "camera" / "cam0"));
 
     const fs::path out = dir / "replayed";
-    const ForagerResult p = RunForager("replay " + run.string() + " -o " + out.string() +
-                                       " --quiet");
+    const ForagerResult p =
+        RunForager("replay " + run.string() + " -o " + out.string() + " --quiet");
     ASSERT_EQ(p.exit_code, 0) << p.output;
     const std::string replayed = ReadWholeFile(out / "report.json");
     ExpectSameDecodedMessages(recorded, replayed);
     // Every recorded frame reaches the rover through its camera, once.
-    const std::string frames = Value(Section(Section(replayed, "replay"), "delivered"),
-                                     "camera_frames");
+    const std::string frames =
+        Value(Section(Section(replayed, "replay"), "delivered"), "camera_frames");
     EXPECT_EQ(std::stod(frames), records);
     const std::regex list("\"camera_frames\": \\[([0-9]+), ([0-9]+), ([0-9]+)\\]");
     std::smatch m;
