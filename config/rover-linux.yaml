@@ -129,7 +129,7 @@ recording:                     # raw streams of forager run, replayed by forager
   imu: true                    # IMU serial bytes read and written (imu.bin)
   can: true                    # motor CAN frames received and sent (can.log, candump)
   cameras: true                # camera frames, lossless PNG (camera/)
-  camera_decimation: 1         # record one frame in n of each camera
+  camera_decimation: 15        # one frame in n of each camera (1: every frame, 12 MB/s)
   png_compression: 1           # 0 (fastest) .. 9 (smallest)
   flush_period_s: 1.0          # a crash loses at most this much of the recording
   max_bytes: 0                 # byte budget of the whole recording; 0: none

@@ -124,7 +124,10 @@ struct RecordingSection {
     bool imu = true;
     bool can = true;
     bool cameras = true;
-    int camera_decimation = 1;    // record one frame in n of each camera
+    // Record one frame in n of each camera: 15 (1 Hz at 15 fps) keeps the PNG
+    // encoding (about 10 ms a frame) out of the camera group's budget and the
+    // recording near 3 MB/s with the lidar; 1 records every frame (12 MB/s).
+    int camera_decimation = 15;
     int png_compression = 1;      // 0 (fastest) .. 9 (smallest), lossless either way
     double flush_period_s = 1.0;  // a crash loses at most this much of the recording
     std::int64_t max_bytes = 0;   // byte budget of the whole recording; 0: none
