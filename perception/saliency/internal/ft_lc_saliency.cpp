@@ -96,11 +96,13 @@ void FtlSaliency::SurroundContrast(const cv::Mat* planes, cv::Mat* surround, cv:
                       true, cv::BORDER_REFLECT);
     }
     const int rows = planes[0].rows, cols = planes[0].cols;
+    // L in Lab units (8-bit L is L * 255 / 100), weighted against a and b.
+    const float wl = static_cast<float>((100.0 / 255.0) * params_.ftl_luma_weight);
     const int off = std::min(std::max(1, params_.ftl_offset_px), std::max(1, cols / 2 - 1));
     out_sq.create(planes[0].size(), CV_32FC1);
     for (int y = 0; y < rows; ++y) {
-        const float* p[3] = {planes[0].ptr<float>(y), planes[1].ptr<float>(y),
-                             planes[2].ptr<float>(y)};
+        const std::uint8_t* p[3] = {planes[0].ptr<std::uint8_t>(y), planes[1].ptr<std::uint8_t>(y),
+                                    planes[2].ptr<std::uint8_t>(y)};
         float* s = out_sq.ptr<float>(y);
         std::fill(s, s + cols, std::numeric_limits<float>::max());
         for (int oy = -1; oy <= 1; ++oy) {
@@ -115,19 +117,22 @@ void FtlSaliency::SurroundContrast(const cv::Mat* planes, cv::Mat* surround, cv:
                 const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
                 auto at = [&](int x) {
                     const int sx = std::clamp(x + dx, 0, cols - 1);
-                    const float dl = p[0][x] - q[0][sx], da = p[1][x] - q[1][sx],
-                                db = p[2][x] - q[2][sx];
+                    const float dl = wl * (static_cast<float>(p[0][x]) - q[0][sx]);
+                    const float da = static_cast<float>(p[1][x]) - q[1][sx];
+                    const float db = static_cast<float>(p[2][x]) - q[2][sx];
                     s[x] = std::min(s[x], dl * dl + da * da + db * db);
                 };
                 for (int x = 0; x < x0; ++x) at(x);
                 const float* q0 = q[0] + dx;
                 const float* q1 = q[1] + dx;
                 const float* q2 = q[2] + dx;
-                const float* p0 = p[0];
-                const float* p1 = p[1];
-                const float* p2 = p[2];
+                const std::uint8_t* p0 = p[0];
+                const std::uint8_t* p1 = p[1];
+                const std::uint8_t* p2 = p[2];
                 for (int x = x0; x < x1; ++x) {
-                    const float dl = p0[x] - q0[x], da = p1[x] - q1[x], db = p2[x] - q2[x];
+                    const float dl = wl * (static_cast<float>(p0[x]) - q0[x]);
+                    const float da = static_cast<float>(p1[x]) - q1[x];
+                    const float db = static_cast<float>(p2[x]) - q2[x];
                     s[x] = std::min(s[x], dl * dl + da * da + db * db);
                 }
                 for (int x = std::max(x1, x0); x < cols; ++x) at(x);
@@ -147,10 +152,8 @@ void FtlSaliency::Compute(const cv::Mat& bgr, cv::Mat& out_u8) {
     cv::split(lab_, lab_u8_);
     // Lab units (8-bit L is L * 255 / 100), L weighted; one plane per channel
     // so that the per-offset passes below run over contiguous floats.
-    const double luma_scale = (100.0 / 255.0) * params_.ftl_luma_weight;
-    for (int c = 0; c < 3; ++c) {
-        lab_u8_[c].convertTo(plane_[c], CV_32F, c == 0 ? luma_scale : 1.0);
-    }
+    // The planes stay 8-bit (half the memory traffic); the box means are float.
+    for (int c = 0; c < 3; ++c) plane_[c] = lab_u8_[c];
     // Scale 0 at full resolution; each further scale on the image halved
     // again (a pyramid) with the same window and offset in its own pixels, so
     // a sample larger than the first offset keeps its inside salient at a
