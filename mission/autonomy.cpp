@@ -305,7 +305,8 @@ void Autonomy::Detect(std::size_t camera, MonotonicTime now) {
     map_slot_camera_.Read(&camera_map_);
     const hal::CameraFrame* frame = rover_->TakeFrame(camera);
     if (frame == nullptr || camera >= cascades_.size()) return;
-    if (drivers::camera::ConvertToBgr(*frame, &camera_bgr_) != drivers::camera::ConvertStatus::kOk) {
+    if (drivers::camera::ConvertToBgr(*frame, &camera_bgr_) !=
+        drivers::camera::ConvertStatus::kOk) {
         return;
     }
     cascades_[camera]->Detect(camera_bgr_, static_cast<int>(camera), camera_models_[camera],
@@ -395,6 +396,7 @@ void Autonomy::Drive(MonotonicTime now) {
                 const control::TrackerOutput out = coverage_tracker_.Update(pose, speed);
                 twist = out.twist;
                 status.coverage_arrived = out.state == control::TrackerState::kArrived;
+                status.coverage_tracker = out.state;
             }
             break;
         }
@@ -471,6 +473,7 @@ void Autonomy::Drive(MonotonicTime now) {
     status.speed_m_s = commander_.last_twist().linear_m_s;
     status.angular_rad_s = commander_.last_twist().angular_rad_s;
     status.coverage_progress_m = coverage_tracker_.progress_m();
+    status.coverage_length_m = coverage_tracker_.length_m();
     status.coverage_path_revision = applied_path_revision_;
     status.pose = pose;
     drive_status_slot_.Write(status);
@@ -524,6 +527,17 @@ void Autonomy::MissionStep(MonotonicTime now) {
         if (state_machine_.state() == MissionState::kApproach) {
             observation_queue_.TryPush({s.observation, s.pose});
         }
+    }
+    if (now - last_drive_log_ >= FromSeconds(5.0)) {
+        last_drive_log_ = now;
+        log_->Log(hal::LogLevel::kDebug, "drive",
+                  "%s, tracker %s at %.1f of %.1f m (path %llu), %.2f m/s, %.2f rad/s, gate %s",
+                  ToString(state_machine_.state()),
+                  control::ToString(mission_drive_.coverage_tracker),
+                  mission_drive_.coverage_progress_m, mission_drive_.coverage_length_m,
+                  static_cast<unsigned long long>(mission_drive_.coverage_path_revision),
+                  mission_drive_.speed_m_s, mission_drive_.angular_rad_s,
+                  mission_drive_.safety_allowed ? "open" : "closed");
     }
     const MissionState before = state_machine_.state();
     const MissionCommand cmd = state_machine_.Step(in);

@@ -157,6 +157,8 @@ class Autonomy final : public RoverListener {
         ServoOutcome servo = ServoOutcome::kNone;
         Eigen::Vector2d servo_target = Eigen::Vector2d::Zero();
         double coverage_progress_m = 0.0;
+        double coverage_length_m = 0.0;
+        control::TrackerState coverage_tracker = control::TrackerState::kIdle;
         std::uint64_t coverage_path_revision = 0;
         bool coverage_arrived = false;
         bool home_reached = false;
@@ -275,6 +277,7 @@ class Autonomy final : public RoverListener {
     std::vector<TimeValue> error_trace_;
     std::vector<StampedPose> mission_estimate_trace_;
     MonotonicTime last_trace_{};
+    MonotonicTime last_drive_log_{};
     bool trace_started_ = false;
     // Coverage bookkeeping against ground truth (scoring only).
     CoverageScore coverage_;  // against ground truth, when known

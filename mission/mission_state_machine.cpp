@@ -81,9 +81,10 @@ void MissionStateMachine::Accumulate(const MissionInputs& in) {
         if (nearest == nullptr) {
             if (candidates_.size() >= kMaxCandidates) {
                 // Forget the stalest place rather than grow without bound.
-                auto stalest = std::min_element(
-                    candidates_.begin(), candidates_.end(),
-                    [](const Candidate& a, const Candidate& b) { return a.last_seen < b.last_seen; });
+                auto stalest = std::min_element(candidates_.begin(), candidates_.end(),
+                                                [](const Candidate& a, const Candidate& b) {
+                                                    return a.last_seen < b.last_seen;
+                                                });
                 candidates_.erase(stalest);
             }
             candidates_.push_back({});

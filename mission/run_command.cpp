@@ -404,10 +404,11 @@ int RunStack(const StackRun& run) {
     std::printf("mission: %s%s%s after %.1f s (%.1f s wall)\n", ToString(record.final_state),
                 record.return_reason.empty() ? "" : ", returned home: ",
                 record.return_reason.c_str(), summary.mission_s, record.wall_s);
-    std::printf("samples found %d of %d, coverage %.1f %%, path %.0f m, ATE mean %.3f m, "
-                "end %.2f m from the start, deadline misses %llu\n",
+    std::printf("samples found %d of %d, coverage %.1f %% (cameras; %.1f %% pitch disc), "
+                "path %.0f m, ATE mean %.3f m, end %.2f m from the start, deadline misses %llu\n",
                 summary.samples_found, summary.samples_placed, summary.coverage_pct,
-                summary.path_length_m, summary.ate_mean_m, summary.home_distance_m,
+                summary.coverage_pitch_disc_pct, summary.path_length_m, summary.ate_mean_m,
+                summary.home_distance_m,
                 static_cast<unsigned long long>(summary.deadline_misses));
     std::printf("outputs: %s (report.html, report.json, map.png, drivability.pgm/.yaml, "
                 "path.geojson, trajectory_*.tum, posegraph.g2o, detections.csv, timing.txt%s)\n",
