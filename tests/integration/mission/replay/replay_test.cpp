@@ -2,9 +2,7 @@
 // replay` plays the recording through the same drivers and autonomy: the
 // decoded messages must come out the same, and so must the estimate.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,42 +12,16 @@
 #include <string>
 #include <vector>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ForagerResult {
-    int exit_code = -1;  // -1: not started, or ended by a signal
-    std::string output;  // stdout and stderr together
-};
-
-// The built executable through /bin/sh, as a user runs it.
-ForagerResult RunForager(const std::string& arguments) {
-    ForagerResult result;
-    FILE* pipe = popen((std::string(FORAGER_EXECUTABLE) + " " + arguments + " 2>&1").c_str(), "r");
-    if (!pipe) return result;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), static_cast<int>(buffer.size()), pipe)) {
-        result.output += buffer.data();
-    }
-    const int status = pclose(pipe);
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return result;
-}
-
-fs::path FreshTempDir(const std::string& suite, const std::string& name) {
-    const fs::path dir = fs::temp_directory_path() / ("forager-" + suite + "-" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-std::string ReadWholeFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
+using forager::testing::ForagerResult;
+using forager::testing::FreshTempDir;
+using forager::testing::ReadWholeFile;
+using forager::testing::RunForager;
 
 // The object after "key": (braces balanced; the report has no braces in strings).
 std::string Section(const std::string& json, const std::string& key) {
