@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <opencv2/imgproc.hpp>
+
 #include "drivers/camera/frame_conversion.hpp"
 #include "estimation/slam/pose_graph_io.hpp"
 #include "mission/detector_models.hpp"
@@ -19,6 +21,15 @@ namespace {
 constexpr double kControlPeriod_s = 0.02;
 constexpr double kTracePeriod_s = 0.5;
 constexpr double kHomeTolerance_m = 1.0;
+// Stall detection: driven at least this fast for kStallTime_s while the map
+// pose stayed within kStallDistance_m means the rover is held by something.
+constexpr double kStallSpeed_m_s = 0.2;
+constexpr double kStallTime_s = 4.0;
+constexpr double kStallDistance_m = 0.3;
+constexpr double kBackoffTime_s = 2.5;
+constexpr double kBackoffSpeed_m_s = 0.3;
+constexpr double kBlockedAhead_m = 0.9;    // where the obstacle is, from the base origin
+constexpr double kBlockedRadius_m = 0.5;   // marked blocked for planning around that point
 
 Eigen::Isometry2d Iso(const estimation::Pose2& p) {
     Eigen::Isometry2d t = Eigen::Isometry2d::Identity();
@@ -392,7 +403,9 @@ void Autonomy::Drive(MonotonicTime now) {
                 coverage_tracker_.SetPath(*path_order_.path);
                 applied_path_revision_ = path_order_.revision;
             }
-            if (coverage_tracker_.has_path()) {
+            if (now < backoff_until_) {
+                twist.linear_m_s = -kBackoffSpeed_m_s;
+            } else if (coverage_tracker_.has_path()) {
                 const control::TrackerOutput out = coverage_tracker_.Update(pose, speed);
                 twist = out.twist;
                 status.coverage_arrived = out.state == control::TrackerState::kArrived;
@@ -457,6 +470,26 @@ void Autonomy::Drive(MonotonicTime now) {
         }
     }
     if (drive_order_.mode != DriveMode::kGoHome) home_planned_ = false;
+
+    // Stall watch while following the coverage path (the servo has its own
+    // time-out, the way home its own planner).
+    const bool driving = drive_order_.mode == DriveMode::kFollowCoverage && now >= backoff_until_ &&
+                         std::abs(speed) >= kStallSpeed_m_s;
+    if (!driving || (pose.Position() - stall_anchor_m).norm() > kStallDistance_m) {
+        stall_anchor_m = pose.Position();
+        stall_anchor_time_ = now;
+    } else if (now - stall_anchor_time_ >= FromSeconds(kStallTime_s)) {
+        const Eigen::Vector2d blocked =
+            pose.Position() + kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad),
+                                                                std::sin(pose.yaw_rad));
+        blocked_queue_.TryPush(blocked);
+        backoff_until_ = now + FromSeconds(kBackoffTime_s);
+        stall_anchor_time_ = now;
+        ++stalls_;
+        log_->Log(hal::LogLevel::kWarning, "drive",
+                  "stalled at (%.1f, %.1f) m: backing off, (%.1f, %.1f) m marked blocked",
+                  pose.x_m, pose.y_m, blocked.x(), blocked.y());
+    }
 
     control::WheelCommand command = commander_.Step(twist, kControlPeriod_s);
     const RoverStatus& rs = rover_->status();
@@ -641,10 +674,22 @@ void Append(std::vector<Eigen::Vector2d>* path, const std::vector<planning::Poin
 
 }  // namespace
 
+void Autonomy::MarkBlocked(planning::OccupancyGrid* grid) const {
+    for (const Eigen::Vector2d& p : blocked_places_) {
+        const Eigen::Vector2d cell = (p - grid->origin_m) / grid->resolution_m;
+        cv::circle(grid->free, cv::Point(static_cast<int>(cell.x()), static_cast<int>(cell.y())),
+                   static_cast<int>(std::ceil(kBlockedRadius_m / grid->resolution_m)),
+                   cv::Scalar(0), cv::FILLED);
+    }
+}
+
 planning::OccupancyGrid Autonomy::PlanningGridWithBoundary(
     const estimation::slam::DrivabilityImage& raster) const {
     planning::OccupancyGrid map = PlanningGrid(raster);
-    if (options_.boundary.size() < 3) return map;
+    if (options_.boundary.size() < 3) {
+        MarkBlocked(&map);
+        return map;
+    }
     // The boundary reaches beyond what the lidar has seen: the grid covers
     // both, unseen cells drivable.
     Eigen::Vector2d lo = map.origin_m, hi = map.origin_m + map.resolution_m *
@@ -664,6 +709,7 @@ planning::OccupancyGrid Autonomy::PlanningGridWithBoundary(
     const int rows = static_cast<int>(std::ceil((hi.y() - grid.origin_m.y()) / res));
     grid.free = cv::Mat(rows, cols, CV_8UC1, cv::Scalar(255));
     map.free.copyTo(grid.free(cv::Rect(dc, dr, map.free.cols, map.free.rows)));
+    MarkBlocked(&grid);
     return grid;
 }
 
@@ -697,14 +743,28 @@ void Autonomy::Replanning(MonotonicTime now) {
         replanner_.CompleteCurrentSector();
         sector_end_m_.erase(sector_end_m_.begin());
     }
+    Eigen::Vector2d blocked;
+    while (blocked_queue_.TryPop(&blocked)) {
+        if (blocked_places_.size() < 256) blocked_places_.push_back(blocked);
+        replan_now_ = true;
+    }
     const bool progress_known = background_drive_.coverage_path_revision == path_revision_;
-    if (planned_once_ && replanner_.Done()) {
+    if (planned_once_ && replanner_.Done() && !replan_now_) {
         coverage_done_slot_.Write(true);
         return;
     }
-    if (!latest_raster_ || latest_raster_ == planned_raster_) return;
-    if (planned_once_ && now - last_plan_ < FromSeconds(config_.planning.replan_period_s)) return;
-    if (planned_once_ && !progress_known) return;  // the last path is not being driven yet
+    if (!latest_raster_) return;
+    if (!replan_now_) {
+        if (latest_raster_ == planned_raster_) return;
+        if (planned_once_ && now - last_plan_ < FromSeconds(config_.planning.replan_period_s)) {
+            return;
+        }
+        if (planned_once_ && !progress_known) return;  // the last path is not being driven yet
+    }
+    // After a stall the sector in progress is planned anew too: its old
+    // stretch runs into the blocked place.
+    const bool keep_current_sector = !replan_now_;
+    replan_now_ = false;
 
     const planning::OccupancyGrid grid = PlanningGridWithBoundary(*latest_raster_);
     const planning::Point position = background_drive_.pose.Position();
@@ -718,7 +778,7 @@ void Autonomy::Replanning(MonotonicTime now) {
     std::vector<Eigen::Vector2d> path;
     std::vector<double> ends;
     std::size_t first = replanner_.current();
-    if (planned_once_ && progress_known && !sector_end_m_.empty()) {
+    if (keep_current_sector && planned_once_ && progress_known && !sector_end_m_.empty()) {
         path = Subpath(published_path_, background_drive_.coverage_progress_m,
                        sector_end_m_.front());
         ends.push_back(Length(path));
@@ -770,6 +830,7 @@ RunRecord Autonomy::Record() const {
     r.keyframes = keyframes_;
     r.loop_closures = static_cast<std::uint64_t>(slam_.loop_closures());
     r.replans = replans_;
+    r.stalls = stalls_;
     if (options_.truth) r.true_samples = options_.truth->Samples();
     const estimation::slam::DrivabilityImage raster = slam_.DrivabilityRaster();
     if (!raster.image.empty()) {

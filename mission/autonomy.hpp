@@ -191,6 +191,8 @@ class Autonomy final : public RoverListener {
 
     control::PlanarPose MapPose(const estimation::PoseSample& odom, const MapState& map) const;
     planning::OccupancyGrid PlanningGrid(const estimation::slam::DrivabilityImage& raster) const;
+    // Stall places (blocked_places_) as obstacles in a planning grid.
+    void MarkBlocked(planning::OccupancyGrid* grid) const;
     planning::OccupancyGrid PlanningGridWithBoundary(
         const estimation::slam::DrivabilityImage& raster) const;
 
@@ -252,6 +254,7 @@ class Autonomy final : public RoverListener {
     std::uint64_t applied_path_revision_ = 0;
     PathOrder path_order_;
     bool home_planned_ = false;
+    std::uint64_t stalls_ = 0;
     std::shared_ptr<const estimation::slam::DrivabilityImage> control_drivability_;
     hal::LatestValue<DriveOrder> drive_order_slot_;  // mission -> control
     hal::LatestValue<PathOrder> path_slot_;          // background -> control
@@ -259,6 +262,13 @@ class Autonomy final : public RoverListener {
     hal::LatestValue<DriveStatus> drive_status_bg_slot_;  // control -> background
     hal::SpscQueue<ServoObservationAt, 64> observation_queue_;  // mission -> control
     ServoOutcome last_servo_outcome_ = ServoOutcome::kNone;
+    // Stall: the wheels are driven but the map pose does not move (a rock
+    // the lidar map missed, a wheel in a hole). The place ahead is marked
+    // blocked, the rover backs off, and the coverage path is replanned.
+    Eigen::Vector2d stall_anchor_m = Eigen::Vector2d::Zero();
+    MonotonicTime stall_anchor_time_{};
+    MonotonicTime backoff_until_{};
+    hal::SpscQueue<Eigen::Vector2d, 8> blocked_queue_;  // control -> background
 
     // mission group
     MissionStateMachine state_machine_;
@@ -295,6 +305,8 @@ class Autonomy final : public RoverListener {
     estimation::EkfState background_ekf_;
     MapState background_map_;
     std::vector<std::vector<Eigen::Vector2d>> last_sectors_;
+    std::vector<Eigen::Vector2d> blocked_places_;  // map frame, from stalls
+    bool replan_now_ = false;                     // a stall: replan at once, current sector too
     std::uint64_t replans_ = 0;
     std::optional<planning::Ring> boundary_ring_;
 };

@@ -174,6 +174,7 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
       << ",\n  \"home_distance_m\": " << Num(s.home_distance_m, 3)
       << ",\n  \"deadline_misses\": " << s.deadline_misses << ",\n  \"keyframes\": " << r.keyframes
       << ",\n  \"loop_closures\": " << r.loop_closures << ",\n  \"replans\": " << r.replans
+      << ",\n  \"stalls\": " << r.stalls
       << ",\n  \"faults_ever\": " << JsonString(r.faults_ever);
     j << ",\n  \"collected\": [";
     for (std::size_t i = 0; i < r.collected.size(); ++i) {
@@ -373,7 +374,8 @@ std::string ReportHtml(const RunRecord& r, const RunSummary& s) {
       << HtmlEscape(r.git_commit) << ". Final state <b>" << ToString(r.final_state) << "</b>"
       << (r.return_reason.empty() ? "" : " (returned home: " + HtmlEscape(r.return_reason) + ")")
       << ".</p>\n<table><tr><th>samples found</th><th>placed</th><th>camera coverage %</th>"
-      << "<th>pitch-disc coverage %</th><th>path m</th><th>mission s</th><th>wall s</th><th>ATE mean m</th><th>ATE max m</th>"
+      << "<th>pitch-disc coverage %</th><th>path m</th><th>mission s</th><th>wall s</th>"
+      << "<th>ATE mean m</th><th>ATE max m</th>"
       << "<th>end to start m</th><th>deadline misses</th><th>keyframes</th><th>loop closures</th>"
       << "</tr><tr><td>" << s.samples_found << "</td><td>" << s.samples_placed << "</td><td>"
       << Num(s.coverage_pct, 1) << "</td><td>" << Num(s.coverage_pitch_disc_pct, 1)
