@@ -2,6 +2,7 @@
 // replay` plays the recording through the same drivers and autonomy: the
 // decoded messages must come out the same, and so must the estimate.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -86,13 +87,18 @@ class ReplayTest : public ::testing::Test {
   protected:
     // One recorded run of the tiny world, shared by the tests that replay it.
     static void SetUpTestSuite() {
-        run_dir_ = new fs::path(FreshTempDir("replay", "recorded") / "run");
+        // Per process: ctest runs this suite's tests in parallel processes,
+        // each recording its own run.
+        run_dir_ = new fs::path(
+            FreshTempDir("replay", "recorded-" + std::to_string(::getpid())) / "run");
         result_ = new ForagerResult(RunForager("run --config " + Config() +
                                                " --hal sim --world tiny --no-cameras --quiet "
                                                "--duration-s 6 --out " +
                                                run_dir_->string()));
     }
     static void TearDownTestSuite() {
+        std::error_code ignored;
+        fs::remove_all(run_dir_->parent_path(), ignored);
         delete run_dir_;
         delete result_;
     }
