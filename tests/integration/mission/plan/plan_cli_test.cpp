@@ -3,9 +3,7 @@
 // checked coverage in the metrics, and the exit codes of usage errors and unreadable maps.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,42 +12,23 @@
 #include <sstream>
 #include <string>
 
+#include "tests/integration/mission/forager_process.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-    int exit_code = -1;
-    std::string output;  // stdout and stderr
-};
+using Result = forager::testing::ForagerResult;
 
 Result RunPlan(const std::string& arguments) {
-    Result result;
-    const std::string command = std::string(FORAGER_EXECUTABLE) + " plan " + arguments + " 2>&1";
-    FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return result;
-    std::array<char, 4096> buffer{};
-    while (std::fgets(buffer.data(), static_cast<int>(buffer.size()), pipe)) {
-        result.output += buffer.data();
-    }
-    const int status = pclose(pipe);
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return result;
+    return forager::testing::RunForager("plan " + arguments);
 }
 
 fs::path FreshDir(const std::string& name) {
-    const fs::path dir = fs::temp_directory_path() / ("forager-plan-cli-" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
+    return forager::testing::FreshTempDir("plan-cli", name);
 }
 
-std::string ReadFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
+std::string ReadFile(const fs::path& path) { return forager::testing::ReadWholeFile(path); }
 
 void WriteFile(const fs::path& path, const std::string& text) {
     std::ofstream(path, std::ios::binary) << text;
