@@ -13,6 +13,7 @@
 #include "mission/detector_models.hpp"
 #include "planning/coverage/coverage_planner.hpp"
 #include "planning/local/grid_astar.hpp"
+#include "planning/local/path_repair.hpp"
 
 namespace forager::mission {
 
@@ -761,9 +762,6 @@ void Autonomy::Replanning(MonotonicTime now) {
         }
         if (planned_once_ && !progress_known) return;  // the last path is not being driven yet
     }
-    // After a stall the sector in progress is planned anew too: its old
-    // stretch runs into the blocked place.
-    const bool keep_current_sector = !replan_now_;
     replan_now_ = false;
 
     const planning::OccupancyGrid grid = PlanningGridWithBoundary(*latest_raster_);
@@ -774,13 +772,16 @@ void Autonomy::Replanning(MonotonicTime now) {
     ++replans_;
 
     // The sector being swept stays as it is: the rest of its stretch of the
-    // old path, then the new plan's following sectors.
+    // old path, driven round what the map (or a stall) has blocked since,
+    // then the new plan's following sectors.
     std::vector<Eigen::Vector2d> path;
     std::vector<double> ends;
     std::size_t first = replanner_.current();
-    if (keep_current_sector && planned_once_ && progress_known && !sector_end_m_.empty()) {
-        path = Subpath(published_path_, background_drive_.coverage_progress_m,
-                       sector_end_m_.front());
+    if (planned_once_ && progress_known && !sector_end_m_.empty()) {
+        path = planning::DetourObstacles(
+            replanner_.configuration_space(),
+            Subpath(published_path_, background_drive_.coverage_progress_m, sector_end_m_.front()),
+            replanner_.config().repair);
         ends.push_back(Length(path));
         ++first;
     }

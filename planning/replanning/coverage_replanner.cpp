@@ -157,8 +157,18 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
         }
         at = plan.waypoints.back();
     }
+    if (config_.detour_obstacles) {
+        PathRepairStats repair;
+        for (std::size_t k = keep ? 1 : 0; k < next.size(); ++k) {
+            next[k].transit = DetourObstacles(cspace, next[k].transit, config_.repair, &repair);
+            next[k].sweep = DetourObstacles(cspace, next[k].sweep, config_.repair, &repair);
+        }
+        stats_.detours += repair.detours;
+        stats_.unrepaired += repair.unrepaired;
+    }
     plan_ = std::move(next);
     current_ = 0;
+    cspace_ = cspace;
 }
 
 void CoverageReplanner::CompleteCurrentSector() {

@@ -22,6 +22,7 @@
 
 #include "planning/coverage/coverage_planner.hpp"
 #include "planning/local/grid_astar.hpp"
+#include "planning/local/path_repair.hpp"
 
 namespace forager::planning {
 
@@ -32,6 +33,11 @@ struct ReplannerConfig {
     // Swept areas are blocked out shrunk by this much (plus the map shift), so rasterisation
     // never blocks unswept free space.
     double visited_shrink_m = 0.1;
+    // Every transit and sweep is checked against the configuration space and its blocked
+    // stretches detoured (DetourObstacles): sweeps follow simplified polygons, which may cut
+    // into inflated obstacles, and obstacles marked after a stall must be driven around.
+    bool detour_obstacles = true;
+    PathRepairConfig repair;
 };
 
 // One unit of execution: reach the sector (transit), then sweep it.
@@ -45,6 +51,8 @@ struct ReplanStats {
     int replans = 0;
     int memory_resets = 0;        // map shifts beyond tolerance
     int unreachable_regions = 0;  // free regions with no drivable connection, last update
+    int detours = 0;              // blocked stretches of planned paths driven around, in total
+    int unrepaired = 0;           // blocked stretches with no way round, in total
     double visited_area_m2 = 0.0;
 };
 
@@ -72,12 +80,16 @@ class CoverageReplanner {
     // The sweeps already done (for coverage accounting), world frame.
     const std::vector<std::vector<Point>>& swept_paths() const { return swept_paths_; }
     const ReplanStats& stats() const { return stats_; }
+    const ReplannerConfig& config() const { return config_; }
+    // The robot centre's free configuration space of the last update (empty before the first).
+    const OccupancyGrid& configuration_space() const { return cspace_; }
 
   private:
     ReplannerConfig config_;
     std::vector<PlannedSector> plan_;
     std::size_t current_ = 0;
     std::vector<Ring> visited_;
+    OccupancyGrid cspace_;
     std::vector<std::vector<Point>> swept_paths_;
     ReplanStats stats_;
 };
