@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "perception/saliency/internal/saliency_methods.hpp"
@@ -91,52 +92,84 @@ namespace forager::perception::internal {
 
 void FtlSaliency::SurroundContrast(const cv::Mat* planes, cv::Mat* surround, cv::Mat& out_sq) {
     const int window = std::max(1, params_.ftl_window_px) | 1;
-    for (int c = 0; c < 3; ++c) {
-        cv::boxFilter(planes[c], surround[c], CV_32F, cv::Size(window, window), cv::Point(-1, -1),
-                      true, cv::BORDER_REFLECT);
-    }
     const int rows = planes[0].rows, cols = planes[0].cols;
-    // L in Lab units (8-bit L is L * 255 / 100), weighted against a and b.
-    const float wl = static_cast<float>((100.0 / 255.0) * params_.ftl_luma_weight);
     const int off = std::min(std::max(1, params_.ftl_offset_px), std::max(1, cols / 2 - 1));
+    // L in Lab units (8-bit L is L * 255 / 100), weighted against a and b;
+    // applied to the pixel and to its surround means alike, so the distance
+    // below is the weighted one without a multiply per offset.
+    const float wl = static_cast<float>((100.0 / 255.0) * params_.ftl_luma_weight);
+    // Each surround plane is `off` columns wider on both sides, the border
+    // column replicated there: the mean at column x + dx is then read without
+    // clamping (clamping x + dx to the row is exactly that replication).
+    for (int c = 0; c < 3; ++c) {
+        surround[c].create(rows, cols + 2 * off, CV_32FC1);
+        cv::Mat inner = surround[c].colRange(off, off + cols);
+        cv::boxFilter(planes[c], inner, CV_32F, cv::Size(window, window), cv::Point(-1, -1), true,
+                      cv::BORDER_REFLECT);
+        if (c == 0) inner.convertTo(inner, CV_32F, wl);
+        for (int y = 0; y < rows; ++y) {
+            float* q = surround[c].ptr<float>(y);
+            std::fill(q, q + off, q[off]);
+            std::fill(q + off + cols, q + 2 * off + cols, q[off + cols - 1]);
+        }
+    }
+    pixel_row_.resize(3 * static_cast<std::size_t>(cols));
+    float* const pf[3] = {pixel_row_.data(), pixel_row_.data() + cols,
+                          pixel_row_.data() + 2 * cols};
+    const float plane_scale[3] = {wl, 1.0f, 1.0f};
     out_sq.create(planes[0].size(), CV_32FC1);
     for (int y = 0; y < rows; ++y) {
-        const std::uint8_t* p[3] = {planes[0].ptr<std::uint8_t>(y), planes[1].ptr<std::uint8_t>(y),
-                                    planes[2].ptr<std::uint8_t>(y)};
-        float* s = out_sq.ptr<float>(y);
-        std::fill(s, s + cols, std::numeric_limits<float>::max());
+        for (int c = 0; c < 3; ++c) {
+            const std::uint8_t* p = planes[c].ptr<std::uint8_t>(y);
+            int x = 0;
+#if CV_SIMD128
+            const cv::v_float32x4 scale = cv::v_setall_f32(plane_scale[c]);
+            for (; x + 4 <= cols; x += 4) {
+                const cv::v_int32x4 v = cv::v_reinterpret_as_s32(cv::v_load_expand_q(p + x));
+                cv::v_store(pf[c] + x, cv::v_cvt_f32(v) * scale);
+            }
+#endif
+            for (; x < cols; ++x) pf[c][x] = plane_scale[c] * static_cast<float>(p[x]);
+        }
+        // The eight surround means of pixel x are at q[k][c] + x (k in compass order).
+        const float* q[8][3];
+        int k = 0;
         for (int oy = -1; oy <= 1; ++oy) {
             const int sy = std::clamp(y + oy * off, 0, rows - 1);
-            const float* q[3] = {surround[0].ptr<float>(sy), surround[1].ptr<float>(sy),
-                                 surround[2].ptr<float>(sy)};
             for (int ox = -1; ox <= 1; ++ox) {
                 if (ox == 0 && oy == 0) continue;  // the pixel's own window is no surround
-                const int dx = ox * off;
-                // Columns whose surround column x + dx lies inside the row: a
-                // constant shift (vectorises); the rest clamp to the border.
-                const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
-                auto at = [&](int x) {
-                    const int sx = std::clamp(x + dx, 0, cols - 1);
-                    const float dl = wl * (static_cast<float>(p[0][x]) - q[0][sx]);
-                    const float da = static_cast<float>(p[1][x]) - q[1][sx];
-                    const float db = static_cast<float>(p[2][x]) - q[2][sx];
-                    s[x] = std::min(s[x], dl * dl + da * da + db * db);
-                };
-                for (int x = 0; x < x0; ++x) at(x);
-                const float* q0 = q[0] + dx;
-                const float* q1 = q[1] + dx;
-                const float* q2 = q[2] + dx;
-                const std::uint8_t* p0 = p[0];
-                const std::uint8_t* p1 = p[1];
-                const std::uint8_t* p2 = p[2];
-                for (int x = x0; x < x1; ++x) {
-                    const float dl = wl * (static_cast<float>(p0[x]) - q0[x]);
-                    const float da = static_cast<float>(p1[x]) - q1[x];
-                    const float db = static_cast<float>(p2[x]) - q2[x];
-                    s[x] = std::min(s[x], dl * dl + da * da + db * db);
-                }
-                for (int x = std::max(x1, x0); x < cols; ++x) at(x);
+                for (int c = 0; c < 3; ++c) q[k][c] = surround[c].ptr<float>(sy) + off + ox * off;
+                ++k;
             }
+        }
+        float* s = out_sq.ptr<float>(y);
+        int x = 0;
+#if CV_SIMD128
+        // All eight offsets per group of four pixels in registers: one pass
+        // over the row instead of eight.
+        for (; x + 4 <= cols; x += 4) {
+            const cv::v_float32x4 p0 = cv::v_load(pf[0] + x);
+            const cv::v_float32x4 p1 = cv::v_load(pf[1] + x);
+            const cv::v_float32x4 p2 = cv::v_load(pf[2] + x);
+            cv::v_float32x4 best = cv::v_setall_f32(std::numeric_limits<float>::max());
+            for (int j = 0; j < 8; ++j) {
+                const cv::v_float32x4 d0 = p0 - cv::v_load(q[j][0] + x);
+                const cv::v_float32x4 d1 = p1 - cv::v_load(q[j][1] + x);
+                const cv::v_float32x4 d2 = p2 - cv::v_load(q[j][2] + x);
+                best = cv::v_min(best, cv::v_muladd(d0, d0, cv::v_muladd(d1, d1, d2 * d2)));
+            }
+            cv::v_store(s + x, best);
+        }
+#endif
+        for (; x < cols; ++x) {
+            float best = std::numeric_limits<float>::max();
+            for (int j = 0; j < 8; ++j) {
+                const float d0 = pf[0][x] - q[j][0][x];
+                const float d1 = pf[1][x] - q[j][1][x];
+                const float d2 = pf[2][x] - q[j][2][x];
+                best = std::min(best, d0 * d0 + d1 * d1 + d2 * d2);
+            }
+            s[x] = best;
         }
     }
 }

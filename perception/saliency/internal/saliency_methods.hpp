@@ -48,6 +48,7 @@ class FtlSaliency {
     SaliencyParams params_;
     cv::Mat blurred_, lab_, lab_u8_[3], plane_[3], map_, scale_up_;
     cv::Mat coarse_[kMaxScales][3], surround_[kMaxScales][3], scale_map_[kMaxScales];
+    std::vector<float> pixel_row_;  // one row of the three planes as float
 };
 
 // Luminance contrast (Zhai and Shah 2006): S(I_k) = sum_n f_n |I_k - a_n|
