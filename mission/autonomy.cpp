@@ -31,6 +31,7 @@ constexpr double kBackoffTime_s = 2.5;
 constexpr double kBackoffSpeed_m_s = 0.3;
 constexpr double kBlockedAhead_m = 0.9;    // where the obstacle is, from the base origin
 constexpr double kBlockedRadius_m = 0.5;   // marked blocked for planning around that point
+constexpr std::size_t kMaxBlockedPlaces = 256;
 
 Eigen::Isometry2d Iso(const estimation::Pose2& p) {
     Eigen::Isometry2d t = Eigen::Isometry2d::Identity();
@@ -129,6 +130,8 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     planning::ReplannerConfig rp;
     rp.planner.pitch_m = sweep_pitch_m_;
     rp.planner.map.robot_radius_m = config.planning.robot_radius_m;
+    cspace_config_ = rp.planner.map;
+    control_blocked_places_.reserve(kMaxBlockedPlaces);  // no allocation in the control task
     if (config.planning.sweep_pitch_m > 0.0) sweep_pitch_m_ = config.planning.sweep_pitch_m;
     rp.planner.pitch_m = sweep_pitch_m_;
     replanner_ = planning::CoverageReplanner(rp);
@@ -450,18 +453,12 @@ void Autonomy::Drive(MonotonicTime now) {
             break;
         }
         case DriveMode::kGoHome: {
-            if (!home_planned_) {
-                home_planned_ = true;
-                bool planned = false;
-                if (control_drivability_) {
-                    planned = go_home_.Plan(PlanningGrid(*control_drivability_), pose,
-                                            control::PlanarPose{0.0, 0.0, 0.0});
-                }
-                if (!planned) {
-                    go_home_.SetPath({pose.Position(), control::Point(0.0, 0.0)},
-                                     control::PlanarPose{0.0, 0.0, 0.0});
-                }
+            if (now < backoff_until_) {
+                twist.linear_m_s = -kBackoffSpeed_m_s;
+                home_planned_ = false;  // planned anew round the stall place
+                break;
             }
+            if (!home_planned_) PlanHome(pose);
             const control::DriveToPoseOutput out = go_home_.Update(pose, speed);
             twist = out.twist;
             status.home_reached = out.state == control::DriveToPoseState::kArrived ||
@@ -472,10 +469,11 @@ void Autonomy::Drive(MonotonicTime now) {
     }
     if (drive_order_.mode != DriveMode::kGoHome) home_planned_ = false;
 
-    // Stall watch while following the coverage path (the servo has its own
-    // time-out, the way home its own planner).
-    const bool driving = drive_order_.mode == DriveMode::kFollowCoverage && now >= backoff_until_ &&
-                         std::abs(speed) >= kStallSpeed_m_s;
+    // Stall watch while following the coverage path or driving home (the
+    // servo has its own time-out).
+    const bool watched = drive_order_.mode == DriveMode::kFollowCoverage ||
+                         drive_order_.mode == DriveMode::kGoHome;
+    const bool driving = watched && now >= backoff_until_ && std::abs(speed) >= kStallSpeed_m_s;
     if (!driving || (pose.Position() - stall_anchor_m).norm() > kStallDistance_m) {
         stall_anchor_m = pose.Position();
         stall_anchor_time_ = now;
@@ -484,6 +482,9 @@ void Autonomy::Drive(MonotonicTime now) {
             pose.Position() + kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad),
                                                                 std::sin(pose.yaw_rad));
         blocked_queue_.TryPush(blocked);
+        if (control_blocked_places_.size() < kMaxBlockedPlaces) {
+            control_blocked_places_.push_back(blocked);
+        }
         backoff_until_ = now + FromSeconds(kBackoffTime_s);
         stall_anchor_time_ = now;
         ++stalls_;
@@ -675,8 +676,23 @@ void Append(std::vector<Eigen::Vector2d>* path, const std::vector<planning::Poin
 
 }  // namespace
 
-void Autonomy::MarkBlocked(planning::OccupancyGrid* grid) const {
-    for (const Eigen::Vector2d& p : blocked_places_) {
+void Autonomy::PlanHome(const control::PlanarPose& pose) {
+    home_planned_ = true;
+    const control::PlanarPose home{0.0, 0.0, 0.0};
+    bool planned = false;
+    if (control_drivability_) {
+        planning::OccupancyGrid grid = PlanningGrid(*control_drivability_);
+        MarkBlocked(control_blocked_places_, &grid);
+        // In the configuration space: a path on the bare grid grazes
+        // obstacles the rover's body cannot pass.
+        planned = go_home_.Plan(planning::ConfigurationSpace(grid, cspace_config_), pose, home);
+    }
+    if (!planned) go_home_.SetPath({pose.Position(), control::Point(0.0, 0.0)}, home);
+}
+
+void Autonomy::MarkBlocked(const std::vector<Eigen::Vector2d>& places,
+                           planning::OccupancyGrid* grid) {
+    for (const Eigen::Vector2d& p : places) {
         const Eigen::Vector2d cell = (p - grid->origin_m) / grid->resolution_m;
         cv::circle(grid->free, cv::Point(static_cast<int>(cell.x()), static_cast<int>(cell.y())),
                    static_cast<int>(std::ceil(kBlockedRadius_m / grid->resolution_m)),
@@ -688,7 +704,7 @@ planning::OccupancyGrid Autonomy::PlanningGridWithBoundary(
     const estimation::slam::DrivabilityImage& raster) const {
     planning::OccupancyGrid map = PlanningGrid(raster);
     if (options_.boundary.size() < 3) {
-        MarkBlocked(&map);
+        MarkBlocked(blocked_places_, &map);
         return map;
     }
     // The boundary reaches beyond what the lidar has seen: the grid covers
@@ -710,7 +726,7 @@ planning::OccupancyGrid Autonomy::PlanningGridWithBoundary(
     const int rows = static_cast<int>(std::ceil((hi.y() - grid.origin_m.y()) / res));
     grid.free = cv::Mat(rows, cols, CV_8UC1, cv::Scalar(255));
     map.free.copyTo(grid.free(cv::Rect(dc, dr, map.free.cols, map.free.rows)));
-    MarkBlocked(&grid);
+    MarkBlocked(blocked_places_, &grid);
     return grid;
 }
 
@@ -746,7 +762,7 @@ void Autonomy::Replanning(MonotonicTime now) {
     }
     Eigen::Vector2d blocked;
     while (blocked_queue_.TryPop(&blocked)) {
-        if (blocked_places_.size() < 256) blocked_places_.push_back(blocked);
+        if (blocked_places_.size() < kMaxBlockedPlaces) blocked_places_.push_back(blocked);
         replan_now_ = true;
     }
     const bool progress_known = background_drive_.coverage_path_revision == path_revision_;

@@ -191,8 +191,12 @@ class Autonomy final : public RoverListener {
 
     control::PlanarPose MapPose(const estimation::PoseSample& odom, const MapState& map) const;
     planning::OccupancyGrid PlanningGrid(const estimation::slam::DrivabilityImage& raster) const;
-    // Stall places (blocked_places_) as obstacles in a planning grid.
-    void MarkBlocked(planning::OccupancyGrid* grid) const;
+    // Stall places as obstacles in a planning grid.
+    static void MarkBlocked(const std::vector<Eigen::Vector2d>& places,
+                            planning::OccupancyGrid* grid);
+    // The way home from `pose`: A* in the configuration space of the latest
+    // map with the stall places blocked (control group).
+    void PlanHome(const control::PlanarPose& pose);
     planning::OccupancyGrid PlanningGridWithBoundary(
         const estimation::slam::DrivabilityImage& raster) const;
 
@@ -269,6 +273,8 @@ class Autonomy final : public RoverListener {
     MonotonicTime stall_anchor_time_{};
     MonotonicTime backoff_until_{};
     hal::SpscQueue<Eigen::Vector2d, 8> blocked_queue_;  // control -> background
+    std::vector<Eigen::Vector2d> control_blocked_places_;  // the control group's copy
+    planning::MapPolygonsConfig cspace_config_;  // robot radius for the way home
 
     // mission group
     MissionStateMachine state_machine_;
