@@ -81,42 +81,50 @@ void Localizer::Localize(const cv::Mat& bgr, const cv::Mat& saliency,
     const double delta = std::max(params_.nu, params_.ignore_fraction) * s_max;
     const double level = std::max(0.0, std::ceil(delta) - 1.0);  // S_b = S > level = S >= Delta
     cv::threshold(saliency, binary_, level, 255, cv::THRESH_BINARY);
-    const int count = cv::connectedComponentsWithStats(binary_, labels_, stats_, centroids_, 8,
-                                                       CV_32S);
-
-    peaks_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);
-    for (int l = 1; l < count; ++l) {
-        const cv::Rect box(stats_.at<int>(l, cv::CC_STAT_LEFT), stats_.at<int>(l, cv::CC_STAT_TOP),
-                           stats_.at<int>(l, cv::CC_STAT_WIDTH),
-                           stats_.at<int>(l, cv::CC_STAT_HEIGHT));
-        int peak = 0;
-        for (int y = box.y; y < box.y + box.height; ++y) {
-            const int* lab = labels_.ptr<int>(y);
-            const std::uint8_t* s = saliency.ptr<std::uint8_t>(y);
-            for (int x = box.x; x < box.x + box.width; ++x) {
-                if (lab[x] == l) peak = std::max(peak, static_cast<int>(s[x]));
+    // Labels only, then box, area and peak of every label in one pass over
+    // the label image: OpenCV's connectedComponentsWithStats costs ten
+    // times the labelling itself (its statistics pass), and the peak needs a
+    // pass anyway.
+    const int count = cv::connectedComponents(binary_, labels_, 8, CV_32S);
+    label_stats_.assign(static_cast<std::size_t>(std::max(count, 1)), LabelStats{});
+    for (int y = 0; y < labels_.rows; ++y) {
+        const int* lab = labels_.ptr<int>(y);
+        const std::uint8_t* s = saliency.ptr<std::uint8_t>(y);
+        for (int x = 0; x < labels_.cols; ++x) {
+            if (lab[x] == 0) continue;
+            LabelStats& st = label_stats_[static_cast<std::size_t>(lab[x])];
+            if (st.area_px == 0) {
+                st.x_min = st.x_max = x;
+                st.y_min = st.y_max = y;
+            } else {
+                st.x_min = std::min(st.x_min, x);
+                st.x_max = std::max(st.x_max, x);
+                st.y_max = y;  // rows come in order
             }
+            ++st.area_px;
+            st.peak = std::max(st.peak, static_cast<int>(s[x]));
         }
-        peaks_[static_cast<std::size_t>(l)] = peak;
     }
+    auto box_of = [&](int l) {
+        const LabelStats& st = label_stats_[static_cast<std::size_t>(l)];
+        return cv::Rect(st.x_min, st.y_min, st.x_max - st.x_min + 1, st.y_max - st.y_min + 1);
+    };
     std::vector<int> order;
     order.reserve(static_cast<std::size_t>(std::max(count - 1, 0)));
     for (int l = 1; l < count; ++l) order.push_back(l);
     std::sort(order.begin(), order.end(), [&](int a, int b) {
-        const int pa = peaks_[static_cast<std::size_t>(a)];
-        const int pb = peaks_[static_cast<std::size_t>(b)];
-        if (pa != pb) return pa > pb;
-        return stats_.at<int>(a, cv::CC_STAT_AREA) > stats_.at<int>(b, cv::CC_STAT_AREA);
+        const LabelStats& sa = label_stats_[static_cast<std::size_t>(a)];
+        const LabelStats& sb = label_stats_[static_cast<std::size_t>(b)];
+        if (sa.peak != sb.peak) return sa.peak > sb.peak;
+        return sa.area_px > sb.area_px;
     });
 
     // Non-maximum suppression: the strongest blob of a neighbourhood absorbs
     // the weaker fragments around it.
     components_.clear();
     for (int l : order) {
-        const cv::Rect box(stats_.at<int>(l, cv::CC_STAT_LEFT), stats_.at<int>(l, cv::CC_STAT_TOP),
-                           stats_.at<int>(l, cv::CC_STAT_WIDTH),
-                           stats_.at<int>(l, cv::CC_STAT_HEIGHT));
-        const int area = stats_.at<int>(l, cv::CC_STAT_AREA);
+        const cv::Rect box = box_of(l);
+        const int area = label_stats_[static_cast<std::size_t>(l)].area_px;
         bool folded = false;
         for (auto& c : components_) {
             if ((Grow(c.box, params_.nms_radius_px) & box).area() > 0) {
@@ -131,7 +139,7 @@ void Localizer::Localize(const cv::Mat& bgr, const cv::Mat& saliency,
             Component c;
             c.box = box;
             c.area_px = area;
-            c.peak = peaks_[static_cast<std::size_t>(l)];
+            c.peak = label_stats_[static_cast<std::size_t>(l)].peak;
             c.labels.push_back(l);
             components_.push_back(std::move(c));
         }

@@ -127,10 +127,13 @@ class Localizer {
     LocalizationParams params_;
     cv::Mat binary_;
     cv::Mat labels_;
-    cv::Mat stats_;
-    cv::Mat centroids_;
+    struct LabelStats {
+        int x_min = 0, y_min = 0, x_max = 0, y_max = 0;  // inclusive
+        int area_px = 0;
+        int peak = 0;  // largest saliency of the label's pixels
+    };
+    std::vector<LabelStats> label_stats_;  // by connected-component label
     std::vector<Component> components_;
-    std::vector<int> peaks_;
     // Refinement scratch (region-of-interest sized).
     cv::Mat channel_[3];
     cv::Mat filtered_;

@@ -17,10 +17,25 @@ void SaliencyHistogram(const cv::Mat& saliency_u8, cv::Mat& feature) {
     feature.create(1, kSaliencyHistogramBins, CV_32F);
     feature.setTo(0);
     if (saliency_u8.empty() || saliency_u8.type() != CV_8UC1) return;
-    std::array<int, kSaliencyHistogramBins> counts{};
+    // Four partial counts: most pixels of a map share a few low levels, and
+    // one counter per level would make every increment wait for the last.
+    std::array<std::array<int, kSaliencyHistogramBins>, 4> partial{};
     for (int y = 0; y < saliency_u8.rows; ++y) {
         const std::uint8_t* p = saliency_u8.ptr<std::uint8_t>(y);
-        for (int x = 0; x < saliency_u8.cols; ++x) ++counts[p[x]];
+        int x = 0;
+        for (; x + 4 <= saliency_u8.cols; x += 4) {
+            ++partial[0][p[x]];
+            ++partial[1][p[x + 1]];
+            ++partial[2][p[x + 2]];
+            ++partial[3][p[x + 3]];
+        }
+        for (; x < saliency_u8.cols; ++x) ++partial[0][p[x]];
+    }
+    std::array<int, kSaliencyHistogramBins> counts{};
+    for (const auto& part : partial) {
+        for (int j = 0; j < kSaliencyHistogramBins; ++j) {
+            counts[static_cast<std::size_t>(j)] += part[static_cast<std::size_t>(j)];
+        }
     }
     const float inv = 1.0f / static_cast<float>(saliency_u8.total());
     float* f = feature.ptr<float>(0);
