@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "hal/sim/camera/internal/ground_block.hpp"
 #include "hal/sim/camera/internal/scene_data.hpp"
 #include "hal/sim/camera/internal/shading.hpp"
 #include "hal/sim/world/random.hpp"
@@ -179,6 +180,9 @@ bool CameraRenderer::RenderFromCamera(const Eigen::Isometry3d& world_from_camera
         height_ = frame->height;
         const std::size_t n = static_cast<std::size_t>(width_) * height_;
         rays_.resize(3 * n);
+        ray_x_.resize(n);
+        ray_y_.resize(n);
+        ray_z_.resize(n);
         dither_.resize(n);
         depth_.resize(n);
         ids_.resize(n);
@@ -204,6 +208,9 @@ bool CameraRenderer::RenderFromCamera(const Eigen::Isometry3d& world_from_camera
                 rays_[3 * i + 0] = static_cast<float>(r.x());
                 rays_[3 * i + 1] = static_cast<float>(r.y());
                 rays_[3 * i + 2] = static_cast<float>(r.z());
+                ray_x_[i] = rays_[3 * i + 0];
+                ray_y_[i] = rays_[3 * i + 1];
+                ray_z_[i] = rays_[3 * i + 2];
                 dither_[i] = static_cast<float>(UnitFromBits(HashDraw(0xD17E5u, camera_stream_, i)));
             }
         }
@@ -402,6 +409,8 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
     const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
     const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
     const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+    const float rm[9] = {r00, r01, r02, r10, r11, r12, r20, r21, r22};
+    const camera_internal::GroundTextureTables tables(*s.textures);
     ForRows(height_, [&](int v) {
         const int jv = std::min(v / kNodeStep, nv - 2);
         const int v0 = NodePos(jv, height_), v1 = NodePos(jv + 1, height_);
@@ -430,7 +439,7 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
                 interpolated && s00 == sun0[ku + 1] && s00 == sun1[ku] && s00 == sun1[ku + 1]
                     ? s00
                     : -1.0f;
-            for (int u = u_begin; u < u_end; ++u) {
+            auto pixel = [&](int u) {
                 const std::size_t k = static_cast<std::size_t>(u);
                 const float rx = ray[3 * k], ry = ray[3 * k + 1], rz = ray[3 * k + 2];
                 const Vec3f d(r00 * rx + (r01 * ry + r02 * rz), r10 * rx + (r11 * ry + r12 * rz),
@@ -463,6 +472,27 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
                     colour[3 * k + 1] = col.y();
                     colour[3 * k + 2] = col.z();
                 }
+            };
+            if (interpolated && u_end - u_begin == 4 && tables.usable) {
+                camera_internal::GroundBlockInput block;
+                const std::size_t at = row + static_cast<std::size_t>(u_begin);
+                block.ray_x = ray_x_.data() + at;
+                block.ray_y = ray_y_.data() + at;
+                block.ray_z = ray_z_.data() + at;
+                block.column_weight = column_weight_.data() + u_begin;
+                block.dither = dither + u_begin;
+                block.depth = depth + u_begin;
+                block.q00 = a, block.q10 = b, block.q01 = c, block.q11 = e;
+                block.row_weight = wv;
+                block.block_visibility = block_visibility;
+                const unsigned done = camera_internal::ShadeGroundBlock4(
+                    s, tables, rm, origin, inv_f, block, depth + u_begin, ids + u_begin,
+                    colour + 3 * static_cast<std::size_t>(u_begin));
+                for (int l = 0; l < 4; ++l) {
+                    if (!(done & (1u << l))) pixel(u_begin + l);
+                }
+            } else {
+                for (int u = u_begin; u < u_end; ++u) pixel(u);
             }
         }
     });

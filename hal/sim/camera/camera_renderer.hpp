@@ -164,6 +164,7 @@ class CameraRenderer {
     int width_ = 0;
     int height_ = 0;
     std::vector<float> rays_;            // unit optical-frame ray per pixel, xyz
+    std::vector<float> ray_x_, ray_y_, ray_z_;  // the same, one array per component
     std::vector<float> dither_;          // fixed per-pixel uniform [0, 1): texture LOD, edges
     std::vector<float> depth_;
     std::vector<std::int32_t> ids_;      // object index per pixel, -1 for ground and sky

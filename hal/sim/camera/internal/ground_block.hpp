@@ -1,0 +1,330 @@
+#pragma once
+// Four ground pixels of a row at once: the common case of the ground pass
+// (a block whose corners were interpolated, open ground of one type, nothing
+// in front) with its arithmetic on 4-lane vectors (SSE2, the x86-64
+// baseline). Bit for bit the scalar path's result, lane for lane: the same
+// IEEE operations in the same order (packed SSE rounds like scalar SSE, and
+// without -mfma nothing is contracted), only the memory look-ups (node light,
+// cell flags, texels, shadow casters) stay scalar. A lane that leaves the
+// common case (outside the terrain grid, a ground-type outline or patch in
+// its cell, an object in front, no finite hit) is left for the caller's
+// scalar path: the return value has a bit per lane written.
+
+#include <emmintrin.h>
+
+#include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include "hal/sim/camera/internal/scene_data.hpp"
+#include "hal/sim/camera/internal/shading.hpp"
+
+namespace forager::hal::sim::camera_internal {
+
+using V4f = float __attribute__((vector_size(16)));
+using V4i = std::int32_t __attribute__((vector_size(16)));
+
+inline V4f Load4(const float* p) {
+    V4f v;
+    std::memcpy(&v, p, sizeof(v));
+    return v;
+}
+
+inline unsigned LaneBits(V4i mask) {
+    return static_cast<unsigned>(_mm_movemask_ps(std::bit_cast<__m128>(mask)));
+}
+
+inline V4f ToFloat(V4i x) { return __builtin_convertvector(x, V4f); }
+inline V4i ToInt(V4f x) { return __builtin_convertvector(x, V4i); }  // truncation, like a cast
+
+// FastLog2 of each lane (shading.hpp), same steps.
+inline V4f FastLog2x4(V4f x) {
+    V4i bits;
+    std::memcpy(&bits, &x, sizeof(bits));
+    // The inputs are positive: the arithmetic shift is the logical one.
+    const V4f exponent = __builtin_convertvector((bits >> 23) - 127, V4f);
+    const V4i mantissa_bits = (bits & 0x007FFFFF) | 0x3F800000;
+    V4f mantissa;
+    std::memcpy(&mantissa, &mantissa_bits, sizeof(mantissa));
+    return exponent + (mantissa - 1.0f);
+}
+
+// One block of four pixels along a row.
+struct GroundBlockInput {
+    const float* ray_x = nullptr;  // optical-frame unit rays of the four pixels
+    const float* ray_y = nullptr;
+    const float* ray_z = nullptr;
+    const float* column_weight = nullptr;  // towards the block's right corners
+    const float* dither = nullptr;
+    const float* depth = nullptr;  // what the objects left (infinity: nothing)
+    float q00 = 0.0f, q10 = 0.0f, q01 = 0.0f, q11 = 0.0f;  // corner 1 / (t r_z)
+    float row_weight = 0.0f;  // towards the block's lower corners
+    float block_visibility = -1.0f;  // large casters' sun visibility, or negative
+};
+
+namespace detail {
+
+// Texture::TexelIndex of each lane; nq = n / 4 of the lane's level (a power
+// of two, so the product is exact in float).
+inline V4i TexelIndex4(V4i i, V4i j, V4f nq) {
+    const V4i row = ToInt(ToFloat(j >> 2) * nq);
+    return ((row + (i >> 2)) << 4) + (((j & 3) << 2) | (i & 3));
+}
+
+// One texture level per lane: where its texels are and how to address them.
+struct LaneLevels {
+    const std::uint32_t* texels[4] = {nullptr, nullptr, nullptr, nullptr};
+    V4f fixed_per_m = {}, nq = {}, scale = {}, bias = {};
+    V4i mask = {};
+};
+
+}  // namespace detail
+
+// The detail textures' levels as flat tables, so a lane's level is a few
+// loads: entry type * kMaxLevels + level, levels past a texture's last
+// repeating its last (Texture::Sample and Fetch clamp the same way).
+struct GroundTextureTables {
+    static constexpr int kMaxLevels = 16;
+    const std::uint32_t* texels[3 * kMaxLevels] = {};
+    float fixed_per_m[3 * kMaxLevels] = {};
+    float nq[3 * kMaxLevels] = {};  // level edge / 4
+    std::int32_t mask[3 * kMaxLevels] = {};
+    float scale[3] = {}, bias[3] = {}, texel_m[3] = {};
+    bool usable = false;  // every detail texture has at most kMaxLevels levels
+
+    explicit GroundTextureTables(const GroundTextures& tx) {
+        usable = true;
+        for (int type = 0; type < 3; ++type) {
+            const Texture& t = tx.detail[static_cast<std::size_t>(type)];
+            const int count = static_cast<int>(t.levels.size());
+            if (count < 1 || count > kMaxLevels) {
+                usable = false;
+                return;
+            }
+            scale[type] = t.scale;
+            bias[type] = t.bias;
+            texel_m[type] = t.texel_m;
+            for (int k = 0; k < kMaxLevels; ++k) {
+                const Texture::Level& l = t.levels[static_cast<std::size_t>(std::min(k, count - 1))];
+                const int e = type * kMaxLevels + k;
+                texels[e] = t.texels.data() + l.offset;
+                fixed_per_m[e] = l.fixed_per_m;
+                nq[e] = static_cast<float>(l.n >> 2);
+                mask[e] = l.mask;
+            }
+        }
+    }
+};
+
+namespace detail {
+
+// The lanes' levels: entry = type * kMaxLevels + level (already clamped).
+inline void SetLanes(const GroundTextureTables& t, V4i type, V4i entry, LaneLevels* out) {
+    for (int l = 0; l < 4; ++l) {
+        const std::size_t e = static_cast<std::size_t>(entry[l]);
+        out->texels[l] = t.texels[e];
+        out->fixed_per_m[l] = t.fixed_per_m[e];
+        out->nq[l] = t.nq[e];
+        out->mask[l] = t.mask[e];
+    }
+    out->scale = V4f{t.scale[type[0]], t.scale[type[1]], t.scale[type[2]], t.scale[type[3]]};
+    out->bias = V4f{t.bias[type[0]], t.bias[type[1]], t.bias[type[2]], t.bias[type[3]]};
+}
+
+inline V4i LoadTexels(const LaneLevels& l, V4i index) {
+    return V4i{static_cast<std::int32_t>(l.texels[0][index[0]]),
+               static_cast<std::int32_t>(l.texels[1][index[1]]),
+               static_cast<std::int32_t>(l.texels[2][index[2]]),
+               static_cast<std::int32_t>(l.texels[3][index[3]])};
+}
+
+// Texture::Fetch per lane.
+inline void Fetch4(const LaneLevels& l, V4f x, V4f y, V4f* r, V4f* g, V4f* b) {
+    const V4i i = (ToInt(x * l.fixed_per_m) >> 8) & l.mask;
+    const V4i j = (ToInt(y * l.fixed_per_m) >> 8) & l.mask;
+    const V4i w = LoadTexels(l, TexelIndex4(i, j, l.nq));
+    *r = ToFloat(w & 0xFF) * l.scale + l.bias;
+    *g = ToFloat((w >> 8) & 0xFF) * l.scale + l.bias;
+    *b = ToFloat((w >> 16) & 0xFF) * l.scale + l.bias;
+}
+
+// Texture::Sample per lane. The scalar version lerps in integers; every
+// intermediate here is an integer below 2^24, so the float lerps are exact
+// and give the same numbers.
+inline void Sample4(const LaneLevels& l, V4f x, V4f y, V4f* r, V4f* g, V4f* b) {
+    const V4i uf = ToInt(x * l.fixed_per_m) - 128;
+    const V4i vf = ToInt(y * l.fixed_per_m) - 128;
+    const V4i i0 = (uf >> 8) & l.mask, j0 = (vf >> 8) & l.mask;
+    const V4i i1 = (i0 + 1) & l.mask, j1 = (j0 + 1) & l.mask;
+    const V4f wu = ToFloat(uf & 255), wv = ToFloat(vf & 255);
+    const V4f iu = 256.0f - wu, iv = 256.0f - wv;
+    const V4i a = LoadTexels(l, TexelIndex4(i0, j0, l.nq));
+    const V4i bb = LoadTexels(l, TexelIndex4(i1, j0, l.nq));
+    const V4i c = LoadTexels(l, TexelIndex4(i0, j1, l.nq));
+    const V4i d = LoadTexels(l, TexelIndex4(i1, j1, l.nq));
+    const V4f k = l.scale * (1.0f / 65536.0f);
+    auto channel = [&](int shift) {
+        const V4f top = ToFloat((a >> shift) & 0xFF) * iu + ToFloat((bb >> shift) & 0xFF) * wu;
+        const V4f bot = ToFloat((c >> shift) & 0xFF) * iu + ToFloat((d >> shift) & 0xFF) * wu;
+        return (top * iv + bot * wv) * k + l.bias;
+    };
+    *r = channel(0);
+    *g = channel(8);
+    *b = channel(16);
+}
+
+}  // namespace detail
+
+// r: the world-from-optical rotation, row-major. Writes depth, ids and
+// colour (3 floats a pixel) of the lanes it returns set.
+inline unsigned ShadeGroundBlock4(const SceneData& s, const GroundTextureTables& tables,
+                                  const float* r, const Vec3f& origin, float inv_f,
+                                  const GroundBlockInput& in, float* depth,
+                                  std::int32_t* ids, float* colour) {
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    const V4f rx = Load4(in.ray_x), ry = Load4(in.ray_y), rz = Load4(in.ray_z);
+    const V4f dx = r[0] * rx + (r[1] * ry + r[2] * rz);
+    const V4f dy = r[3] * rx + (r[4] * ry + r[5] * rz);
+    const V4f dz = r[6] * rx + (r[7] * ry + r[8] * rz);
+    const V4f wu = Load4(in.column_weight);
+    const float a = in.q00, b = in.q10, c = in.q01, e = in.q11;
+    const V4f top = a + (b - a) * wu;
+    const V4f q = top + ((c + (e - c) * wu) - top) * in.row_weight;
+    const V4f t = 1.0f / (q * rz);
+    const V4f px = origin.x() + t * dx, py = origin.y() + t * dy, pz = origin.z() + t * dz;
+
+    // ShadeGround: cell and weights.
+    const V4f uu = (px - s.x0) * s.inv_cell;
+    const V4f vv = (py - s.y0) * s.inv_cell;
+    const V4i ci = ToInt(uu), cj = ToInt(vv);
+    const V4f fu = uu - ToFloat(ci);
+    const V4f fv = vv - ToFloat(cj);
+    const V4f depth_in = Load4(in.depth);
+    const V4i valid = (ci >= 0) & (ci < s.nx) & (cj >= 0) & (cj < s.ny) & (depth_in == kInf) &
+                      (t > 0.0f) & (t < kInf);
+    if (LaneBits(valid) == 0) return 0;
+    // Lanes that are not valid look at cell 0, harmlessly; they are not written.
+    const V4i cell_i = valid & ci, cell_j = valid & cj;
+    // Cell and node indices in float: exact for any grid below 2^24 cells.
+    const V4i cell = ToInt(ToFloat(cell_j) * static_cast<float>(s.nx) + ToFloat(cell_i));
+    const V4i node = cell + cell_j;  // j (nx + 1) + i
+    const V4i flags = {s.cell_flags[static_cast<std::size_t>(cell[0])],
+                       s.cell_flags[static_cast<std::size_t>(cell[1])],
+                       s.cell_flags[static_cast<std::size_t>(cell[2])],
+                       s.cell_flags[static_cast<std::size_t>(cell[3])]};
+    const unsigned ok =
+        LaneBits(valid & ((flags & (SceneData::kNearOtherGround | SceneData::kPatches)) == 0));
+    if (ok == 0) return 0;
+    const V4i type = {s.ground[static_cast<std::size_t>(cell[0])],
+                      s.ground[static_cast<std::size_t>(cell[1])],
+                      s.ground[static_cast<std::size_t>(cell[2])],
+                      s.ground[static_cast<std::size_t>(cell[3])]};
+    // Node light: (brightness, sun term) of node i and i + 1 are four
+    // consecutive floats; a transpose turns the lanes' rows into the terms.
+    const std::size_t up = 2 * static_cast<std::size_t>(s.nx + 1);
+    const float* nl = s.node_light.data();
+    const std::size_t n0 = 2 * static_cast<std::size_t>(node[0]);
+    const std::size_t n1 = 2 * static_cast<std::size_t>(node[1]);
+    const std::size_t n2 = 2 * static_cast<std::size_t>(node[2]);
+    const std::size_t n3 = 2 * static_cast<std::size_t>(node[3]);
+    __m128 r0 = _mm_loadu_ps(nl + n0), r1 = _mm_loadu_ps(nl + n1);
+    __m128 r2 = _mm_loadu_ps(nl + n2), r3 = _mm_loadu_ps(nl + n3);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    __m128 u0 = _mm_loadu_ps(nl + n0 + up), u1 = _mm_loadu_ps(nl + n1 + up);
+    __m128 u2 = _mm_loadu_ps(nl + n2 + up), u3 = _mm_loadu_ps(nl + n3 + up);
+    _MM_TRANSPOSE4_PS(u0, u1, u2, u3);
+    const V4f l00 = std::bit_cast<V4f>(r0), m01 = std::bit_cast<V4f>(r1);
+    const V4f l02 = std::bit_cast<V4f>(r2), m03 = std::bit_cast<V4f>(r3);
+    const V4f l10 = std::bit_cast<V4f>(u0), m11 = std::bit_cast<V4f>(u1);
+    const V4f l12 = std::bit_cast<V4f>(u2), m13 = std::bit_cast<V4f>(u3);
+    const V4f b0 = l00 + (l02 - l00) * fu, b1 = l10 + (l12 - l10) * fu;
+    const V4f s0 = m01 + (m03 - m01) * fu, s1 = m11 + (m13 - m11) * fu;
+    const V4f bright = b0 + (b1 - b0) * fv;
+    V4f sun = s0 + (s1 - s0) * fv;
+    const V4f jitter = Load4(in.dither) - 0.5f;
+    const V4f texel_m = {tables.texel_m[type[0]], tables.texel_m[type[1]],
+                         tables.texel_m[type[2]], tables.texel_m[type[3]]};
+    const V4f grazing = dz < -0.02f ? -dz : V4f{0.02f, 0.02f, 0.02f, 0.02f};
+    const V4f lod = FastLog2x4(t * inv_f / texel_m) - 0.5f * FastLog2x4(grazing) + jitter;
+    // Bilinear where a texel spans well over a pixel, nearest texels elsewhere.
+    const V4i bilinear = lod < -0.8f;
+    const unsigned bilinear_lanes = LaneBits(bilinear) & ok;
+    V4f cr = {}, cg = {}, cb = {};
+    const V4i first_entry = type * GroundTextureTables::kMaxLevels;
+    if (bilinear_lanes != ok) {
+        const V4i level = lod <= 0.0f ? V4i{} : ToInt(lod);
+        const V4i last = V4i{} + (GroundTextureTables::kMaxLevels - 1);
+        detail::LaneLevels levels;
+        detail::SetLanes(tables, type, first_entry + (level > last ? last : level), &levels);
+        detail::Fetch4(levels, px, py, &cr, &cg, &cb);
+    }
+    if (bilinear_lanes != 0) {
+        detail::LaneLevels levels;
+        detail::SetLanes(tables, type, first_entry, &levels);
+        V4f sr, sg, sb;
+        detail::Sample4(levels, px, py, &sr, &sg, &sb);
+        cr = bilinear ? sr : cr;
+        cg = bilinear ? sg : cg;
+        cb = bilinear ? sb : cb;
+    }
+    const unsigned shaded =
+        s.shadows ? LaneBits((flags & (SceneData::kShadows | SceneData::kSmallShadows)) != 0) & ok
+                  : 0u;
+    const bool small = (LaneBits((flags & static_cast<int>(SceneData::kSmallShadows)) != 0) & shaded) != 0;
+    if (shaded != 0 && in.block_visibility >= 0.0f && !small) {
+        // The block's value on every lane whose cell a large caster can shade.
+        const V4i lanes = (flags & (SceneData::kShadows | SceneData::kSmallShadows)) != 0;
+        sun *= lanes ? V4f{} + in.block_visibility : V4f{1.0f, 1.0f, 1.0f, 1.0f};
+    } else if (shaded != 0) {
+        V4f visibility = {1.0f, 1.0f, 1.0f, 1.0f};
+        for (int l = 0; l < 4; ++l) {
+            if (!(shaded & (1u << l))) continue;
+            const Vec3f q_l = Vec3f(px[l], py[l], pz[l]) + Vec3f(0.0f, 0.0f, 0.01f);
+            float vis = in.block_visibility >= 0.0f ? in.block_visibility
+                        : (flags[l] & SceneData::kShadows)
+                            ? SunVisibilityFrom(s, s.shadow_grid, q_l, -1)
+                            : 1.0f;
+            if (vis > 0.0f && (flags[l] & SceneData::kSmallShadows)) {
+                vis = std::min(vis, SunVisibilityFrom(s, s.small_shadow_grid, q_l, -1));
+            }
+            visibility[l] = vis;
+        }
+        // Multiplying by 1 where the scalar path does not multiply is exact.
+        sun *= visibility;
+    }
+    const V4f rad_r = cr * (s.sky_light.x() * bright + s.sun_light.x() * sun);
+    const V4f rad_g = cg * (s.sky_light.y() * bright + s.sun_light.y() * sun);
+    const V4f rad_b = cb * (s.sky_light.z() * bright + s.sun_light.z() * sun);
+    // SceneData::Haze.
+    const V4f x = t * s.inv_haze_m;
+    const V4f k = x / (1.0f + x);
+    const V4i near = x < 0.01f;
+    const V4f out_r = near ? rad_r : rad_r + (s.sky_horizon.x() - rad_r) * k;
+    const V4f out_g = near ? rad_g : rad_g + (s.sky_horizon.y() - rad_g) * k;
+    const V4f out_b = near ? rad_b : rad_b + (s.sky_horizon.z() - rad_b) * k;
+    if (ok == 0xF) {
+        std::memcpy(depth, &t, sizeof(t));
+        for (int l = 0; l < 4; ++l) ids[l] = -1;
+        // Four RGB triples, interleaved.
+        const V4f o0 = {out_r[0], out_g[0], out_b[0], out_r[1]};
+        const V4f o1 = {out_g[1], out_b[1], out_r[2], out_g[2]};
+        const V4f o2 = {out_b[2], out_r[3], out_g[3], out_b[3]};
+        std::memcpy(colour, &o0, sizeof(o0));
+        std::memcpy(colour + 4, &o1, sizeof(o1));
+        std::memcpy(colour + 8, &o2, sizeof(o2));
+        return ok;
+    }
+    for (int l = 0; l < 4; ++l) {
+        if (!(ok & (1u << l))) continue;
+        depth[l] = t[l];
+        ids[l] = -1;
+        colour[3 * l + 0] = out_r[l];
+        colour[3 * l + 1] = out_g[l];
+        colour[3 * l + 2] = out_b[l];
+    }
+    return ok;
+}
+
+}  // namespace forager::hal::sim::camera_internal
