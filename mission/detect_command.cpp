@@ -52,8 +52,18 @@ std::string JsonString(const std::string& s) {
 }
 
 std::string Box(const perception::BoxPx& b) {
-    return "[" + std::to_string(b.x_min) + ", " + std::to_string(b.y_min) + ", " +
-           std::to_string(b.x_max) + ", " + std::to_string(b.y_max) + "]";
+    // Appends, not "[" + std::string: GCC 12 at -O3 warns falsely (-Wrestrict) on the
+    // inlined insert of a literal before a temporary string.
+    std::string out = "[";
+    out += std::to_string(b.x_min);
+    out += ", ";
+    out += std::to_string(b.y_min);
+    out += ", ";
+    out += std::to_string(b.x_max);
+    out += ", ";
+    out += std::to_string(b.y_max);
+    out += "]";
+    return out;
 }
 
 std::string DetectionsJson(const std::string& image, const cv::Size& original,
