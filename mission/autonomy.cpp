@@ -202,6 +202,21 @@ hal::Status Autonomy::Open() {
         cascades_.push_back(std::make_unique<perception::DetectionCascade>(
             params, models->classifier, models->presence));
     }
+    // A cascade's first frame allocates its buffers and starts OpenCV's
+    // worker threads (about 150 ms): that happens here, before the schedule
+    // starts, not in the camera group's first period (a deadline miss for
+    // every task of the group).
+    std::vector<perception::Detection> scratch;
+    for (std::size_t i = 0; i < cascades_.size(); ++i) {
+        const drivers::camera::CameraModel& camera = camera_models_[i];
+        const int width = camera.intrinsics().width_px, height = camera.intrinsics().height_px;
+        cv::Mat frame(height, width, CV_8UC3);
+        cv::RNG rng(1);
+        rng.fill(frame, cv::RNG::UNIFORM, 60, 140);
+        cv::circle(frame, cv::Point(width / 2, height * 3 / 4), 12,
+                   cv::Scalar(180, 105, 255), cv::FILLED);
+        cascades_[i]->Detect(frame, static_cast<int>(i), camera, &scratch);
+    }
     return hal::Status::Ok();
 }
 

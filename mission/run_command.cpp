@@ -225,8 +225,8 @@ int RunCommand(const std::vector<std::string>& argv) {
         run.autonomy.truth = truth.get();
         // The challenge hands out the governing boundary before the run.
         run.autonomy.boundary = truth->Boundary();
-        run.autonomy.expected_samples =
-            std::min(config.mission.expected_samples, truth->SampleCount());
+        // The sample count is the configuration's (the challenge announces 10),
+        // never the world's: a world with fewer samples is covered to the end.
         run.world = config.sim.world;
     }
     return RunStack(run);

@@ -8,8 +8,8 @@ seed: 1
 environment: green_grass        # green_grass | sand | patchy_brown_grass (paper Fig. 11)
 
 boundary:                       # governing boundary polygon
-  size_x_m: 40.0
-  size_y_m: 40.0
+  size_x_m: 28.0
+  size_y_m: 28.0
 
 terrain:
   cell_size_m: 0.5
@@ -24,8 +24,8 @@ ground:
   secondary_fraction: 0.15      # brown-grass and sand patches
 
 obstacles:
-  trees:   {count: 3, placement: interior, min_gap_m: 3.0}
-  shrubs:  {count: 6, placement: perimeter, band_m: [-3.0, 0.5], min_gap_m: 0.5}
+  trees:   {count: 2, placement: interior, min_gap_m: 3.0}
+  shrubs:  {count: 5, placement: perimeter, band_m: [-3.0, 0.5], min_gap_m: 0.5}
   rocks:   {count: 2, placement: interior, min_gap_m: 3.0}
   buildings:
     count: 1

@@ -1,0 +1,59 @@
+// The `demo` world flown to the end as `make demo` flies it: the full sensor
+// set (lidar, IMU, motors and three cameras at 15 fps through the real
+// drivers), detection, approach and collection of every sample, return home.
+// This is the one test that exercises the whole rover with perception in the
+// loop; it takes minutes of wall time (the folder's timeout_s allows it).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <regex>
+#include <string>
+
+#include "tests/integration/mission/forager_process.hpp"
+
+namespace {
+
+using forager::testing::ReadWholeFile;
+using forager::testing::RunForager;
+
+double Number(const std::string& json, const std::string& key) {
+    const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
+    std::smatch m;
+    if (!std::regex_search(json, m, re)) return std::nan("");
+    return std::stod(m[1]);
+}
+
+std::string Text(const std::string& json, const std::string& key) {
+    const std::regex re("\"" + key + "\": \"([^\"]*)\"");
+    std::smatch m;
+    if (!std::regex_search(json, m, re)) return "";
+    return m[1];
+}
+
+TEST(DemoRun, EverySampleIsFoundAndTheRoverComesHome) {
+    const std::filesystem::path models =
+        std::filesystem::path(FORAGER_SOURCE_DIR) / "config" / "models";
+    if (!std::filesystem::exists(models / "presence.yaml")) {
+        GTEST_SKIP() << "no detector models in " << models << " (forager train-detector)";
+    }
+    const auto dir = std::filesystem::temp_directory_path() / "forager-mission-demo";
+    std::filesystem::remove_all(dir);
+    const auto r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
+                              "/config/rover.yaml --hal sim --world demo --no-record --quiet "
+                              "--out " + dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string report = ReadWholeFile(dir / "report.json");
+    ASSERT_FALSE(report.empty()) << r.output;
+
+    EXPECT_EQ(Text(report, "final_state"), "done") << report;
+    EXPECT_EQ(Number(report, "samples_placed"), 3.0);
+    EXPECT_EQ(Number(report, "samples_found"), Number(report, "samples_placed"))
+        << "every demo sample detected, approached and collected";
+    EXPECT_GE(Number(report, "coverage_pct"), 95.0) << "the cameras passed over the field";
+    EXPECT_LT(Number(report, "home_distance_m"), 1.0) << "the rover ends within 1 m of its start";
+    EXPECT_LT(Number(report, "ate_mean_m"), 0.6) << "SPC-SLAM kept the pose";
+    EXPECT_EQ(Text(report, "faults_ever"), "none");
+}
+
+}  // namespace
