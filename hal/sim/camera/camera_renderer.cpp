@@ -3,7 +3,9 @@
 #include <opencv2/core/utility.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "hal/sim/camera/internal/ground_block.hpp"
@@ -15,6 +17,10 @@ namespace forager::hal::sim {
 
 using camera_internal::RenderPrimitive;
 using camera_internal::SceneData;
+using camera_internal::ToFloat;
+using camera_internal::ToInt;
+using camera_internal::V4f;
+using camera_internal::V4i;
 using camera_internal::Vec3f;
 
 namespace {
@@ -53,6 +59,25 @@ inline float GaussianFrom(std::uint64_t bits) {
                             static_cast<std::uint32_t>((bits >> 32) & 0xFFFF) +
                             static_cast<std::uint32_t>(bits >> 48);
     return (static_cast<float>(s) - 131070.0f) * (1.0f / 37837.2f);
+}
+
+// The sum of GaussianFrom's four 16-bit uniforms.
+inline std::int32_t NoiseSum(std::uint64_t bits) {
+    return static_cast<std::int32_t>(static_cast<std::uint32_t>(bits & 0xFFFF) +
+                                     static_cast<std::uint32_t>((bits >> 16) & 0xFFFF) +
+                                     static_cast<std::uint32_t>((bits >> 32) & 0xFFFF) +
+                                     static_cast<std::uint32_t>(bits >> 48));
+}
+
+inline V4f Sqrt4(V4f x) { return std::bit_cast<V4f>(_mm_sqrt_ps(std::bit_cast<__m128>(x))); }
+
+// Quantise of each lane, the four bytes in lane order.
+inline std::uint32_t Quantise4(V4f v) {
+    const V4i rounded = ToInt(v + 0.5f);
+    const V4i q = v > 0.0f ? (v >= 254.5f ? V4i{} + 255 : rounded) : V4i{};
+    const __m128i words = std::bit_cast<__m128i>(q);
+    const __m128i shorts = _mm_packs_epi32(words, words);
+    return static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_packus_epi16(shorts, shorts)));
 }
 
 inline std::uint8_t Quantise(float v) {
@@ -584,9 +609,37 @@ void CameraRenderer::WriteSensor(CameraFrame* frame) const {
                 const float dx = static_cast<float>(u) - cx;
                 row[u] = sample((row_k - du * dx * dx) * blurred, first + static_cast<std::size_t>(u));
             };
+            // Four interior sites (odd, even, odd, even) on 4-lane vectors,
+            // the same operations in the same order as `site`; the hash of
+            // the noise stays scalar (64-bit products).
+            auto sites4 = [&](int u) {
+                const std::size_t base = 3 * static_cast<std::size_t>(u);
+                const std::size_t a0 = base + static_cast<std::size_t>(ch_odd);
+                const std::size_t a1 = base + 3 + static_cast<std::size_t>(ch_even);
+                const std::size_t a2 = base + 6 + static_cast<std::size_t>(ch_odd);
+                const std::size_t a3 = base + 9 + static_cast<std::size_t>(ch_even);
+                auto tap = [&](const float* p) { return V4f{p[a0], p[a1], p[a2], p[a3]}; };
+                const V4f blurred =
+                    0.5f * tap(c) + 0.125f * (tap(c_up) + tap(c_down) + tap(c - 3) + tap(c + 3));
+                const float uf = static_cast<float>(u);
+                const V4f dx = V4f{uf, uf + 1.0f, uf + 2.0f, uf + 3.0f} - cx;
+                const V4f value = (row_k - du * dx * dx) * blurred;
+                V4f signal = value;
+                if (noise) {
+                    const std::uint64_t at = frame_seed + (first + static_cast<std::size_t>(u));
+                    const V4i sum = {NoiseSum(SplitMix64(at)), NoiseSum(SplitMix64(at + 1)),
+                                     NoiseSum(SplitMix64(at + 2)), NoiseSum(SplitMix64(at + 3))};
+                    const V4f gaussian = (ToFloat(sum) - 131070.0f) * (1.0f / 37837.2f);
+                    const V4f var = (value > 0.0f ? value : V4f{}) * dn_per_e + read_var;
+                    signal = value + Sqrt4(var) * gaussian;
+                }
+                const std::uint32_t bytes = Quantise4(signal);
+                std::memcpy(row + u, &bytes, sizeof(bytes));
+            };
             const int last = width_ - 1;
             site(0, ch_even, 0, last > 0 ? 3 : 0);
             int u = 1;
+            for (; u + 4 <= last; u += 4) sites4(u);
             // Interior pairs (odd site, even site) while both have a right neighbour.
             for (; u + 2 <= last; u += 2) {
                 site(u, ch_odd, -3, 3);
