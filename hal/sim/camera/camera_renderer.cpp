@@ -243,7 +243,14 @@ bool CameraRenderer::RenderFromCamera(const Eigen::Isometry3d& world_from_camera
     const Eigen::Matrix3d r_wo = world_from_camera.linear() * BodyFromOptical();
     const Eigen::Matrix3f r = r_wo.cast<float>();
     const Vec3f origin = world_from_camera.translation().cast<float>();
-    std::fill(depth_.begin(), depth_.end(), kInf);
+    {
+        // std::fill went element by element here.
+        const V4f far = V4f{} + kInf;
+        const std::size_t n = depth_.size();
+        std::size_t i = 0;
+        for (; i + 4 <= n; i += 4) std::memcpy(depth_.data() + i, &far, sizeof(far));
+        for (; i < n; ++i) depth_[i] = kInf;
+    }
     std::fill(ids_.begin(), ids_.end(), -1);
     RenderObjects(r, origin);
     RenderGroundAndSky(r, origin);
@@ -696,8 +703,18 @@ void CameraRenderer::CollectTruth(const Vec3f& origin, FrameTruth* truth) {
     truth_slot_.assign(objects.size(), -1);
     truth_acc_.clear();
     for (int v = 0; v < height_; ++v) {
+        const std::int32_t* row = ids_.data() + static_cast<std::size_t>(v) * width_;
         for (int u = 0; u < width_; ++u) {
-            const std::int32_t id = ids_[static_cast<std::size_t>(v) * width_ + u];
+            // Most of a frame is ground and sky: skip four of them at a time.
+            if ((u & 3) == 0 && u + 4 <= width_) {
+                __m128i four;
+                std::memcpy(&four, row + u, sizeof(four));
+                if (_mm_movemask_ps(_mm_castsi128_ps(four)) == 0xF) {
+                    u += 3;
+                    continue;
+                }
+            }
+            const std::int32_t id = row[u];
             if (id < 0) continue;
             const ObjectKind kind = objects[static_cast<std::size_t>(id)].kind;
             if (kind != ObjectKind::kSample && kind != ObjectKind::kConfuser) continue;
