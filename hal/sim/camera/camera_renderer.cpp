@@ -443,6 +443,7 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
     const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
     const float rm[9] = {r00, r01, r02, r10, r11, r12, r20, r21, r22};
     const camera_internal::GroundTextureTables tables(*s.textures);
+    const camera_internal::GroundBlockFrame frame_constants(s, rm, origin, inv_f);
     ForRows(height_, [&](int v) {
         const int jv = std::min(v / kNodeStep, nv - 2);
         const int v0 = NodePos(jv, height_), v1 = NodePos(jv + 1, height_);
@@ -518,10 +519,12 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
                 block.row_weight = wv;
                 block.block_visibility = block_visibility;
                 const unsigned done = camera_internal::ShadeGroundBlock4(
-                    s, tables, rm, origin, inv_f, block, depth + u_begin, ids + u_begin,
+                    s, tables, frame_constants, block, depth + u_begin, ids + u_begin,
                     colour + 3 * static_cast<std::size_t>(u_begin));
-                for (int l = 0; l < 4; ++l) {
-                    if (!(done & (1u << l))) pixel(u_begin + l);
+                if (done != 0xF) {
+                    for (int l = 0; l < 4; ++l) {
+                        if (!(done & (1u << l))) pixel(u_begin + l);
+                    }
                 }
             } else {
                 for (int u = u_begin; u < u_end; ++u) pixel(u);

@@ -177,32 +177,58 @@ inline void Sample4(const LaneLevels& l, V4f x, V4f y, V4f* r, V4f* g, V4f* b) {
 
 }  // namespace detail
 
-// r: the world-from-optical rotation, row-major. Writes depth, ids and
-// colour (3 floats a pixel) of the lanes it returns set.
-inline unsigned ShadeGroundBlock4(const SceneData& s, const GroundTextureTables& tables,
-                                  const float* r, const Vec3f& origin, float inv_f,
-                                  const GroundBlockInput& in, float* depth,
+// What every block of a frame shares, splatted across the lanes once.
+struct GroundBlockFrame {
+    V4f r[9];  // world-from-optical rotation, row-major
+    V4f origin_x, origin_y, origin_z;
+    V4f grid_x0, grid_y0, inv_cell;
+    V4i nx, ny;
+    V4f inv_f;
+    V4f sky_light[3], sun_light[3], horizon[3];
+    V4f inv_haze_m;
+
+    GroundBlockFrame(const SceneData& s, const float* rotation, const Vec3f& origin, float f_inv) {
+        for (int k = 0; k < 9; ++k) r[k] = V4f{} + rotation[k];
+        origin_x = V4f{} + origin.x(), origin_y = V4f{} + origin.y(), origin_z = V4f{} + origin.z();
+        grid_x0 = V4f{} + s.x0, grid_y0 = V4f{} + s.y0, inv_cell = V4f{} + s.inv_cell;
+        nx = V4i{} + s.nx, ny = V4i{} + s.ny;
+        inv_f = V4f{} + f_inv;
+        for (int c = 0; c < 3; ++c) {
+            sky_light[c] = V4f{} + s.sky_light[c];
+            sun_light[c] = V4f{} + s.sun_light[c];
+            horizon[c] = V4f{} + s.sky_horizon[c];
+        }
+        inv_haze_m = V4f{} + s.inv_haze_m;
+    }
+};
+
+// Writes depth, ids and
+// colour (3 floats a pixel) of the lanes it returns set. Inlined into the
+// row loop: as a call, passing the block cost a sixth of its work.
+[[gnu::always_inline]] inline unsigned ShadeGroundBlock4(const SceneData& s, const GroundTextureTables& tables,
+                                  const GroundBlockFrame& f, const GroundBlockInput& in,
+                                  float* depth,
                                   std::int32_t* ids, float* colour) {
     constexpr float kInf = std::numeric_limits<float>::infinity();
     const V4f rx = Load4(in.ray_x), ry = Load4(in.ray_y), rz = Load4(in.ray_z);
-    const V4f dx = r[0] * rx + (r[1] * ry + r[2] * rz);
-    const V4f dy = r[3] * rx + (r[4] * ry + r[5] * rz);
-    const V4f dz = r[6] * rx + (r[7] * ry + r[8] * rz);
+    const V4f dx = f.r[0] * rx + (f.r[1] * ry + f.r[2] * rz);
+    const V4f dy = f.r[3] * rx + (f.r[4] * ry + f.r[5] * rz);
+    const V4f dz = f.r[6] * rx + (f.r[7] * ry + f.r[8] * rz);
     const V4f wu = Load4(in.column_weight);
     const float a = in.q00, b = in.q10, c = in.q01, e = in.q11;
     const V4f top = a + (b - a) * wu;
     const V4f q = top + ((c + (e - c) * wu) - top) * in.row_weight;
     const V4f t = 1.0f / (q * rz);
-    const V4f px = origin.x() + t * dx, py = origin.y() + t * dy, pz = origin.z() + t * dz;
+    const V4f px = f.origin_x + t * dx, py = f.origin_y + t * dy, pz = f.origin_z + t * dz;
 
     // ShadeGround: cell and weights.
-    const V4f uu = (px - s.x0) * s.inv_cell;
-    const V4f vv = (py - s.y0) * s.inv_cell;
+    const V4f uu = (px - f.grid_x0) * f.inv_cell;
+    const V4f vv = (py - f.grid_y0) * f.inv_cell;
     const V4i ci = ToInt(uu), cj = ToInt(vv);
     const V4f fu = uu - ToFloat(ci);
     const V4f fv = vv - ToFloat(cj);
     const V4f depth_in = Load4(in.depth);
-    const V4i valid = (ci >= 0) & (ci < s.nx) & (cj >= 0) & (cj < s.ny) & (depth_in == kInf) &
+    const V4i valid = (ci >= 0) & (ci < f.nx) & (cj >= 0) & (cj < f.ny) & (depth_in == kInf) &
                       (t > 0.0f) & (t < kInf);
     if (LaneBits(valid) == 0) return 0;
     // Lanes that are not valid look at cell 0, harmlessly; they are not written.
@@ -247,7 +273,7 @@ inline unsigned ShadeGroundBlock4(const SceneData& s, const GroundTextureTables&
     const V4f texel_m = {tables.texel_m[type[0]], tables.texel_m[type[1]],
                          tables.texel_m[type[2]], tables.texel_m[type[3]]};
     const V4f grazing = dz < -0.02f ? -dz : V4f{0.02f, 0.02f, 0.02f, 0.02f};
-    const V4f lod = FastLog2x4(t * inv_f / texel_m) - 0.5f * FastLog2x4(grazing) + jitter;
+    const V4f lod = FastLog2x4(t * f.inv_f / texel_m) - 0.5f * FastLog2x4(grazing) + jitter;
     // Bilinear where a texel spans well over a pixel, nearest texels elsewhere.
     const V4i bilinear = lod < -0.8f;
     const unsigned bilinear_lanes = LaneBits(bilinear) & ok;
@@ -294,16 +320,16 @@ inline unsigned ShadeGroundBlock4(const SceneData& s, const GroundTextureTables&
         // Multiplying by 1 where the scalar path does not multiply is exact.
         sun *= visibility;
     }
-    const V4f rad_r = cr * (s.sky_light.x() * bright + s.sun_light.x() * sun);
-    const V4f rad_g = cg * (s.sky_light.y() * bright + s.sun_light.y() * sun);
-    const V4f rad_b = cb * (s.sky_light.z() * bright + s.sun_light.z() * sun);
+    const V4f rad_r = cr * (f.sky_light[0] * bright + f.sun_light[0] * sun);
+    const V4f rad_g = cg * (f.sky_light[1] * bright + f.sun_light[1] * sun);
+    const V4f rad_b = cb * (f.sky_light[2] * bright + f.sun_light[2] * sun);
     // SceneData::Haze.
-    const V4f x = t * s.inv_haze_m;
+    const V4f x = t * f.inv_haze_m;
     const V4f k = x / (1.0f + x);
     const V4i near = x < 0.01f;
-    const V4f out_r = near ? rad_r : rad_r + (s.sky_horizon.x() - rad_r) * k;
-    const V4f out_g = near ? rad_g : rad_g + (s.sky_horizon.y() - rad_g) * k;
-    const V4f out_b = near ? rad_b : rad_b + (s.sky_horizon.z() - rad_b) * k;
+    const V4f out_r = near ? rad_r : rad_r + (f.horizon[0] - rad_r) * k;
+    const V4f out_g = near ? rad_g : rad_g + (f.horizon[1] - rad_g) * k;
+    const V4f out_b = near ? rad_b : rad_b + (f.horizon[2] - rad_b) * k;
     if (ok == 0xF) {
         std::memcpy(depth, &t, sizeof(t));
         for (int l = 0; l < 4; ++l) ids[l] = -1;
