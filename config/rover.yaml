@@ -87,6 +87,7 @@ mission:
   sim_duration_s: 7200.0       # a sim run ends after this much simulated time at the latest
   max_speed_mps: 2.0           # the challenge's limit
   cruise_speed_mps: 1.0        # the paper's driving speed
+  adaptive_cruise: true        # faster (up to max_speed_mps) when the coverage path would not fit the budget
   expected_samples: 10         # go home once this many are collected
   confirm_sightings: 3         # sightings of one place (any camera, any frame) before an approach
   confirm_radius_m: 1.0        # sightings this close to each other are one place

@@ -139,6 +139,10 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     control::PathTrackerParams tp;
     tp.cruise_speed_m_s = config.mission.cruise_speed_mps;
     tp.max_speed_m_s = config.mission.max_speed_mps;
+    adaptive_cruise_ = config.mission.adaptive_cruise;
+    cruise_policy_.base_speed_m_s = config.mission.cruise_speed_mps;
+    cruise_policy_.max_speed_m_s = config.mission.max_speed_mps;
+    time_budget_s_ = config.mission.time_budget_s;
     coverage_tracker_ = control::PathTracker(tp);
     control::DriveToPoseParams hp;
     hp.tracker = tp;
@@ -166,6 +170,7 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     mp.confirm_sightings = config.mission.confirm_sightings;
     mp.confirm_radius_m = config.mission.confirm_radius_m;
     mp.confirm_window_s = config.mission.confirm_window_s;
+    return_margin_s_ = mp.return_margin_s;
     state_machine_ = MissionStateMachine(mp);
 
     if (options_.boundary.size() >= 3) {
@@ -396,6 +401,10 @@ void Autonomy::Drive(MonotonicTime now) {
     drive_order_slot_.Read(&drive_order_);
     path_slot_.Read(&path_order_);
     drivability_slot_control_.Read(&control_drivability_);
+    if (!control_started_) {
+        control_started_ = true;
+        control_start_ = now;
+    }
 
     estimation::PoseSample odom;
     odom.x_m = control_ekf_.x_m;
@@ -421,6 +430,15 @@ void Autonomy::Drive(MonotonicTime now) {
             if (path_order_.path && path_order_.revision != applied_path_revision_) {
                 coverage_tracker_.SetPath(*path_order_.path);
                 applied_path_revision_ = path_order_.revision;
+            }
+            if (adaptive_cruise_) {
+                const double elapsed_s = ToSeconds(now - control_start_);
+                const double way_home_s = pose.Position().norm() / cruise_policy_.base_speed_m_s;
+                const double left_s = time_budget_s_ - elapsed_s - way_home_s - return_margin_s_;
+                const double remaining_m =
+                    coverage_tracker_.length_m() - coverage_tracker_.progress_m();
+                coverage_tracker_.SetCruiseSpeed(
+                    control::CruiseSpeedFor(cruise_policy_, remaining_m, left_s));
             }
             if (now < backoff_until_) {
                 twist.linear_m_s = -kBackoffSpeed_m_s;

@@ -36,6 +36,7 @@
 #include "control/kinematics/drive_kinematics.hpp"
 #include "control/safety/safety_supervisor.hpp"
 #include "control/servo/visual_servo.hpp"
+#include "control/tracking/cruise_policy.hpp"
 #include "control/tracking/drive_to_pose.hpp"
 #include "control/tracking/path_tracker.hpp"
 #include "drivers/camera/camera_model.hpp"
@@ -274,6 +275,14 @@ class Autonomy final : public RoverListener {
     MonotonicTime backoff_until_{};
     hal::SpscQueue<Eigen::Vector2d, 8> blocked_queue_;  // control -> background
     std::vector<Eigen::Vector2d> control_blocked_places_;  // the control group's copy
+    // Adaptive cruise (mission.adaptive_cruise): coverage speed from the
+    // remaining path and the time budget.
+    bool adaptive_cruise_ = false;
+    control::CruisePolicyParams cruise_policy_;
+    double time_budget_s_ = 7200.0;
+    double return_margin_s_ = 120.0;
+    bool control_started_ = false;
+    MonotonicTime control_start_{};
     planning::MapPolygonsConfig cspace_config_;  // robot radius for the way home
 
     // mission group

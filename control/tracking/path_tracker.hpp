@@ -107,6 +107,9 @@ class PathTracker {
     bool has_path() const { return !path_.empty(); }
     const TrackerCounters& counters() const { return counters_; }
     const PathTrackerParams& params() const { return params_; }
+    // Changes the cruise speed from the next Update() (still capped by max_speed_m_s);
+    // allocation free, for the control task.
+    void SetCruiseSpeed(double cruise_speed_m_s) { params_.cruise_speed_m_s = cruise_speed_m_s; }
 
     // The path point at arc length s (clamped to the path).
     Point PointAt(double s_m) const;

@@ -109,6 +109,9 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
                  "speed limit (m/s; the challenge allows 2)");
     s->AddDouble("mission.cruise_speed_mps", &c->mission.cruise_speed_mps, 0.1, 2.0,
                  "coverage driving speed (m/s)");
+    s->AddBool("mission.adaptive_cruise", &c->mission.adaptive_cruise,
+               "drive faster, up to mission.max_speed_mps, when the rest of the coverage path "
+               "would not fit the time budget");
     s->AddInt("mission.expected_samples", &c->mission.expected_samples, 1, 100,
               "samples to collect before returning home");
     s->AddInt("mission.confirm_sightings", &c->mission.confirm_sightings, 1, 100,

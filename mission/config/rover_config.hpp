@@ -82,6 +82,9 @@ struct MissionSection {
     double sim_duration_s = 7200.0;       // how long a sim run lasts when the mission does not end first
     double max_speed_mps = 2.0;
     double cruise_speed_mps = 1.0;
+    // Raise the cruise speed (up to max_speed_mps) when the rest of the
+    // coverage path would not fit the time budget at cruise_speed_mps.
+    bool adaptive_cruise = true;
     int expected_samples = 10;            // go home when this many are collected
     int confirm_sightings = 3;            // sightings of one place before it is approached
     double confirm_radius_m = 1.0;        // sightings this close are one place
