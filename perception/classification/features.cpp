@@ -1,6 +1,7 @@
 #include "perception/classification/features.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace forager::perception {
 
@@ -26,6 +27,19 @@ void ComputeFeatures(const BlobCandidate& candidate, const FeatureParams& params
     if (!ycc.empty() && ycc.type() == CV_8UC3 && mask.type() == CV_8UC1 &&
         mask.size() == ycc.size()) {
         int count = 0;
+        const bool soft = params.soft_binning;
+        // Soft binning: linear interpolation between the two nearest bin
+        // centres, so that a chroma shift of a fraction of a bin (another
+        // ground, another light) moves the histogram smoothly instead of
+        // flipping pixels between bins.
+        const float bins_per_level = static_cast<float>(bins) / 256.0f;
+        auto add_soft = [&](float* h, int v) {
+            const float pos = (static_cast<float>(v) + 0.5f) * bins_per_level - 0.5f;
+            const int lo = static_cast<int>(std::floor(pos));
+            const float w = pos - static_cast<float>(lo);
+            h[std::clamp(lo, 0, bins - 1)] += 1.0f - w;
+            h[std::clamp(lo + 1, 0, bins - 1)] += w;
+        };
         float* cb = features->data();
         float* cr = features->data() + bins;
         for (int y = 0; y < ycc.rows; ++y) {
@@ -34,8 +48,13 @@ void ComputeFeatures(const BlobCandidate& candidate, const FeatureParams& params
             for (int x = 0; x < ycc.cols; ++x) {
                 if (!m[x]) continue;
                 // OpenCV's YCrCb order: channel 1 is Cr, channel 2 is Cb.
-                cr[p[x][1] * bins / 256] += 1.0f;
-                cb[p[x][2] * bins / 256] += 1.0f;
+                if (soft) {
+                    add_soft(cr, p[x][1]);
+                    add_soft(cb, p[x][2]);
+                } else {
+                    cr[p[x][1] * bins / 256] += 1.0f;
+                    cb[p[x][2] * bins / 256] += 1.0f;
+                }
                 ++count;
             }
         }

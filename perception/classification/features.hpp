@@ -28,7 +28,16 @@ enum class ShapeFeature : int {
 inline constexpr int kShapeFeatureCount = 7;
 
 struct FeatureParams {
-    int chroma_bins = 16;  // per channel, over 0..255
+    // Per channel, over 0..255. The paper leaves the count open; 32 (with soft
+    // binning) gave the best F1 in the inner leave-one-environment-out folds
+    // of every training pair, against 12, 16, 48 and 64.
+    int chroma_bins = 32;
+    // Each pixel split between its two nearest bins by distance (soft
+    // binning) instead of counted in one. Ours, not the paper's: with the
+    // histogram-intersection kernel it raised the cascade's precision and
+    // recall on environments not trained on (bench-perception.json, and the
+    // inner leave-one-environment-out folds of the training environments).
+    bool soft_binning = true;
 };
 
 inline int FeatureDimension(const FeatureParams& p) { return 2 * p.chroma_bins + kShapeFeatureCount; }

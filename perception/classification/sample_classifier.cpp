@@ -410,6 +410,7 @@ std::string SampleClassifier::Serialise() const {
     fs << "format" << kFormatName;
     fs << "version" << kFormatVersion;
     fs << "chroma_bins" << feature_params_.chroma_bins;
+    fs << "chroma_soft_binning" << (feature_params_.soft_binning ? 1 : 0);
     fs << "shape_normalisation"
        << (shape_normalisation_ == ShapeNormalisation::kDoubleCentre ? "double_centre" : "min_max");
     fs << "shape_weight" << shape_weight_;
@@ -470,6 +471,15 @@ std::optional<SampleClassifier> SampleClassifier::Parse(const std::string& text,
         c.feature_params_.chroma_bins = static_cast<int>(root["chroma_bins"]);
         if (c.feature_params_.chroma_bins < 1 || c.feature_params_.chroma_bins > 256) {
             return fail("chroma_bins out of 1..256");
+        }
+        // Absent in the models written before it existed, which counted hard.
+        const cv::FileNode soft = root["chroma_soft_binning"];
+        if (soft.empty() || soft.isNone()) {
+            c.feature_params_.soft_binning = false;
+        } else if (soft.isInt() && (static_cast<int>(soft) == 0 || static_cast<int>(soft) == 1)) {
+            c.feature_params_.soft_binning = static_cast<int>(soft) == 1;
+        } else {
+            return fail("chroma_soft_binning must be 0 or 1");
         }
         if (!root["shape_normalisation"].isString()) return fail("shape_normalisation missing");
         const std::string norm = root["shape_normalisation"].string();

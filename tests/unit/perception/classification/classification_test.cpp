@@ -22,6 +22,8 @@ TEST(Features, GivenAOneColourBlobWhenComputedThenEachHistogramHasOneFullBin) {
     c.shape.perimeter_px = 20;
     c.shape.solidity = 1.0;
     FeatureParams p;
+    p.chroma_bins = 16;
+    p.soft_binning = false;
     std::vector<float> f;
     ComputeFeatures(c, p, &f);
     ASSERT_EQ(static_cast<int>(f.size()), FeatureDimension(p));
@@ -32,6 +34,48 @@ TEST(Features, GivenAOneColourBlobWhenComputedThenEachHistogramHasOneFullBin) {
     EXPECT_NEAR(sum, 2.0, 1e-6);
     EXPECT_FLOAT_EQ(f[32 + static_cast<int>(ShapeFeature::kAreaOverPerimeter)], 1.25f);
     EXPECT_FLOAT_EQ(f[32 + static_cast<int>(ShapeFeature::kSolidity)], 1.0f);
+}
+
+// One-colour blob's histogram intersection with the same blob shifted by `shift` chroma levels.
+double ShiftedIntersection(const FeatureParams& p, int cb, int shift) {
+    BlobCandidate a, b;
+    a.ycrcb = cv::Mat(6, 6, CV_8UC3, cv::Scalar(100, 128, cb));
+    b.ycrcb = cv::Mat(6, 6, CV_8UC3, cv::Scalar(100, 128, cb + shift));
+    a.mask = b.mask = cv::Mat(6, 6, CV_8UC1, cv::Scalar(255));
+    std::vector<float> fa, fb;
+    ComputeFeatures(a, p, &fa);
+    ComputeFeatures(b, p, &fb);
+    double k = 0.0;
+    for (int i = 0; i < p.chroma_bins; ++i) {
+        k += std::min(fa[static_cast<std::size_t>(i)], fb[static_cast<std::size_t>(i)]);
+    }
+    return k;
+}
+
+TEST(Features, GivenSoftBinningWhenTheChromaShiftsByOneLevelThenTheHistogramBarelyChanges) {
+    FeatureParams soft;  // soft binning is the default
+    ASSERT_TRUE(soft.soft_binning);
+    soft.chroma_bins = 16;
+    FeatureParams hard = soft;
+    hard.soft_binning = false;
+    // 47 -> 48 crosses a bin border of the 16 hard bins (16 levels each).
+    EXPECT_DOUBLE_EQ(ShiftedIntersection(hard, 47, 1), 0.0);
+    EXPECT_GT(ShiftedIntersection(soft, 47, 1), 0.9);
+    // Each histogram still sums to one, split over the two nearest bins.
+    BlobCandidate c;
+    c.ycrcb = cv::Mat(4, 4, CV_8UC3, cv::Scalar(100, 200, 40));
+    c.mask = cv::Mat(4, 4, CV_8UC1, cv::Scalar(255));
+    std::vector<float> f;
+    ComputeFeatures(c, soft, &f);
+    double cb_sum = 0.0;
+    int cb_used = 0;
+    for (int i = 0; i < soft.chroma_bins; ++i) {
+        cb_sum += f[static_cast<std::size_t>(i)];
+        cb_used += f[static_cast<std::size_t>(i)] > 0.0f ? 1 : 0;
+    }
+    EXPECT_NEAR(cb_sum, 1.0, 1e-6);
+    EXPECT_EQ(cb_used, 2);
+    EXPECT_GT(f[40 * 16 / 256], 0.9f);  // Cb = 40 lies near the centre of bin 2
 }
 
 TEST(Probability, GivenSamplesFromAKnownSigmoidWhenFittedThenItIsRecovered) {
@@ -67,6 +111,13 @@ TEST(Probability, GivenConsistentPairwiseProbabilitiesWhenCoupledThenTheTrueDist
 }
 
 // Synthetic blobs: each class a colour (one Cb/Cr bin pair) with jitter and a shape.
+// The synthetic samples below have 16 bins per chroma histogram.
+ClassifierParams Params16() {
+    ClassifierParams p;
+    p.features.chroma_bins = 16;
+    return p;
+}
+
 std::vector<TrainingSample> Synthetic(int per_class, std::uint64_t seed) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> noise(0.0, 1.0);
@@ -100,7 +151,7 @@ std::vector<TrainingSample> Synthetic(int per_class, std::uint64_t seed) {
 }
 
 TEST(SampleClassifier, GivenSeparableClassesWhenTrainedThenHeldOutBlobsAreClassifiedWithCalibratedProbabilities) {
-    ClassifierParams params;
+    ClassifierParams params = Params16();
     std::string error;
     ClassifierTrainingReport report;
     const auto c = SampleClassifier::Train(Synthetic(30, 1), params, &error, &report);
@@ -124,11 +175,20 @@ TEST(SampleClassifier, GivenSeparableClassesWhenTrainedThenHeldOutBlobsAreClassi
 
 TEST(SampleClassifier, GivenATrainedModelWhenSerialisedAndParsedThenItClassifiesIdentically) {
     std::string error;
-    const auto c = SampleClassifier::Train(Synthetic(15, 4), ClassifierParams{}, &error);
+    const auto c = SampleClassifier::Train(Synthetic(15, 4), Params16(), &error);
     ASSERT_TRUE(c) << error;
     const std::string text = c->Serialise();
     const auto back = SampleClassifier::Parse(text, &error);
     ASSERT_TRUE(back) << error;
+    EXPECT_EQ(back->feature_params().soft_binning, c->feature_params().soft_binning);
+    // A model written before soft binning existed was trained on hard bins.
+    std::string old_text = text;
+    const auto at = old_text.find("chroma_soft_binning");
+    ASSERT_NE(at, std::string::npos);
+    old_text.erase(at, old_text.find('\n', at) - at + 1);
+    const auto old_model = SampleClassifier::Parse(old_text, &error);
+    ASSERT_TRUE(old_model) << error;
+    EXPECT_FALSE(old_model->feature_params().soft_binning);
     for (const auto& s : Synthetic(3, 5)) {
         const auto a = c->Classify(s.features);
         const auto b = back->Classify(s.features);
@@ -146,7 +206,7 @@ TEST(SampleClassifier, GivenHostileModelTextWhenParsedThenItIsRefusedWithAReason
     EXPECT_FALSE(SampleClassifier::Parse("%YAML:1.0\nformat: something-else\n", &error));
     EXPECT_NE(error.find("format"), std::string::npos) << error;
     EXPECT_FALSE(SampleClassifier::Parse("\x01\x02garbage{{{[[[", &error));
-    const auto c = SampleClassifier::Train(Synthetic(8, 6), ClassifierParams{}, &error);
+    const auto c = SampleClassifier::Train(Synthetic(8, 6), Params16(), &error);
     ASSERT_TRUE(c) << error;
     const std::string text = c->Serialise();
     // Truncated at many places: refused or, where still whole, a working model; never a crash.
@@ -166,14 +226,14 @@ TEST(SampleClassifier, GivenOneClassOrBadSamplesWhenTrainedThenItFailsWithAReaso
     std::string error;
     auto one = Synthetic(5, 7);
     one.resize(5);  // hooks only
-    EXPECT_FALSE(SampleClassifier::Train(one, ClassifierParams{}, &error));
+    EXPECT_FALSE(SampleClassifier::Train(one, Params16(), &error));
     EXPECT_NE(error.find("two classes"), std::string::npos) << error;
     auto bad = Synthetic(5, 8);
     bad[3].features.pop_back();
-    EXPECT_FALSE(SampleClassifier::Train(bad, ClassifierParams{}, &error));
+    EXPECT_FALSE(SampleClassifier::Train(bad, Params16(), &error));
     bad = Synthetic(5, 8);
     bad[3].features[2] = std::nanf("");
-    EXPECT_FALSE(SampleClassifier::Train(bad, ClassifierParams{}, &error));
+    EXPECT_FALSE(SampleClassifier::Train(bad, Params16(), &error));
 }
 
 }  // namespace
