@@ -1,14 +1,14 @@
 #pragma once
-// Four ground pixels of a row at once: the common case of the ground pass
-// (a block whose corners were interpolated, open ground of one type, nothing
-// in front) with its arithmetic on 4-lane vectors (SSE2, the x86-64
-// baseline). Bit for bit the scalar path's result, lane for lane: the same
-// IEEE operations in the same order (packed SSE rounds like scalar SSE, and
-// without -mfma nothing is contracted), only the memory look-ups (node light,
-// cell flags, texels, shadow casters) stay scalar. A lane that leaves the
-// common case (outside the terrain grid, a ground-type outline or patch in
-// its cell, an object in front, no finite hit) is left for the caller's
-// scalar path: the return value has a bit per lane written.
+// Four ground pixels of a row at once: the ground pass's blocks whose
+// corners were interpolated, with their arithmetic on 4-lane vectors (SSE2,
+// the x86-64 baseline). Bit for bit the scalar path's result, lane for lane:
+// the same IEEE operations in the same order (packed SSE rounds like scalar
+// SSE, and without -mfma nothing is contracted); the memory look-ups (node
+// light, cell flags, texels, shadow casters) and the rare per-lane work
+// (ground-type outlines, confuser patches, shadow tests) stay scalar, the
+// last two through shading.hpp's own functions. A lane outside the terrain
+// grid, with an object in front or without a finite hit is left for the
+// caller's scalar path: the return value has a bit per lane written.
 
 #include <emmintrin.h>
 
@@ -92,9 +92,18 @@ struct GroundTextureTables {
     float nq[3 * kMaxLevels] = {};  // level edge / 4
     std::int32_t mask[3 * kMaxLevels] = {};
     float scale[3] = {}, bias[3] = {}, texel_m[3] = {};
+    detail::LaneLevels macro;  // level 0 of the macro texture on every lane
     bool usable = false;  // every detail texture has at most kMaxLevels levels
 
     explicit GroundTextureTables(const GroundTextures& tx) {
+        if (tx.macro.levels.empty()) return;
+        const Texture::Level& m = tx.macro.levels[0];
+        for (int l = 0; l < 4; ++l) macro.texels[l] = tx.macro.texels.data() + m.offset;
+        macro.fixed_per_m = V4f{} + m.fixed_per_m;
+        macro.nq = V4f{} + static_cast<float>(m.n >> 2);
+        macro.mask = V4i{} + m.mask;
+        macro.scale = V4f{} + tx.macro.scale;
+        macro.bias = V4f{} + tx.macro.bias;
         usable = true;
         for (int type = 0; type < 3; ++type) {
             const Texture& t = tx.detail[static_cast<std::size_t>(type)];
@@ -240,13 +249,11 @@ struct GroundBlockFrame {
                        s.cell_flags[static_cast<std::size_t>(cell[1])],
                        s.cell_flags[static_cast<std::size_t>(cell[2])],
                        s.cell_flags[static_cast<std::size_t>(cell[3])]};
-    const unsigned ok =
-        LaneBits(valid & ((flags & (SceneData::kNearOtherGround | SceneData::kPatches)) == 0));
-    if (ok == 0) return 0;
-    const V4i type = {s.ground[static_cast<std::size_t>(cell[0])],
-                      s.ground[static_cast<std::size_t>(cell[1])],
-                      s.ground[static_cast<std::size_t>(cell[2])],
-                      s.ground[static_cast<std::size_t>(cell[3])]};
+    const unsigned ok = LaneBits(valid);
+    V4i type = {s.ground[static_cast<std::size_t>(cell[0])],
+                s.ground[static_cast<std::size_t>(cell[1])],
+                s.ground[static_cast<std::size_t>(cell[2])],
+                s.ground[static_cast<std::size_t>(cell[3])]};
     // Node light: (brightness, sun term) of node i and i + 1 are four
     // consecutive floats; a transpose turns the lanes' rows into the terms.
     const std::size_t up = 2 * static_cast<std::size_t>(s.nx + 1);
@@ -270,6 +277,63 @@ struct GroundBlockFrame {
     const V4f bright = b0 + (b1 - b0) * fv;
     V4f sun = s0 + (s1 - s0) * fv;
     const V4f jitter = Load4(in.dither) - 0.5f;
+    // Ground-type outlines (OutlineType's steps) and confuser patches (per
+    // lane, by the scalar path's own function).
+    const unsigned outline =
+        LaneBits((flags & static_cast<int>(SceneData::kNearOtherGround)) != 0) & ok;
+    if (outline != 0) {
+        // OutlineType on the lanes.
+        V4f mx, my, mz;
+        detail::Sample4(tables.macro, px, py, &mx, &my, &mz);
+        const std::size_t row = static_cast<std::size_t>(s.nx + 1);
+        auto bilinear = [&](const std::vector<float>& share) {
+            V4f h00, h10, h01, h11;
+            for (int l = 0; l < 4; ++l) {
+                const std::size_t n = static_cast<std::size_t>(node[l]);
+                h00[l] = share[n], h10[l] = share[n + 1];
+                h01[l] = share[n + row], h11[l] = share[n + row + 1];
+            }
+            const V4f lower = h00 + (h10 - h00) * fu;
+            const V4f upper = h01 + (h11 - h01) * fu;
+            return lower + (upper - lower) * fv;
+        };
+        const V4f sand_share = bilinear(s.node_sand), brown_share = bilinear(s.node_brown);
+        const V4f sand = sand_share + kOutlineNoise * mx + 0.06f * jitter;
+        const V4f brown = brown_share + kOutlineNoise * my - 0.06f * jitter;
+        const V4f green = 1.0f - sand_share - brown_share;
+        const V4i sand_wins = sand > green;
+        const V4f best = sand_wins ? sand : green;
+        V4i outline_type = sand_wins ? V4i{} + static_cast<int>(GroundType::kSand)
+                                     : V4i{} + static_cast<int>(GroundType::kGreenGrass);
+        outline_type = brown > best ? V4i{} + static_cast<int>(GroundType::kBrownGrass)
+                                    : outline_type;
+        type = ((flags & static_cast<int>(SceneData::kNearOtherGround)) != 0) ? outline_type : type;
+    }
+    const unsigned special = LaneBits((flags & static_cast<int>(SceneData::kPatches)) != 0) & ok;
+    V4f tint_r = {1.0f, 1.0f, 1.0f, 1.0f}, tint_g = tint_r, tint_b = tint_r;
+    V4f glare = {}, glare_r = {}, glare_g = {}, glare_b = {};
+    V4i object = V4i{} - 1;
+    const bool patches = (LaneBits((flags & static_cast<int>(SceneData::kPatches)) != 0) & ok) != 0;
+    if (special != 0) {
+        for (int l = 0; l < 4; ++l) {
+            if (!(special & (1u << l))) continue;
+            const Vec3f p_l(px[l], py[l], pz[l]);
+            std::size_t type_l = static_cast<std::size_t>(type[l]);
+            {
+                Vec3f tint = Vec3f::Ones(), glare_colour = Vec3f::Zero();
+                float glare_l = 0.0f;
+                std::int32_t object_l = -1;
+                ApplyPatches(s, p_l, bright[l], jitter[l], &type_l, &tint, &glare_l,
+                             &glare_colour, &object_l);
+                tint_r[l] = tint.x(), tint_g[l] = tint.y(), tint_b[l] = tint.z();
+                glare[l] = glare_l;
+                glare_r[l] = glare_colour.x(), glare_g[l] = glare_colour.y();
+                glare_b[l] = glare_colour.z();
+                object[l] = object_l;
+            }
+            type[l] = static_cast<std::int32_t>(type_l);
+        }
+    }
     const V4f texel_m = {tables.texel_m[type[0]], tables.texel_m[type[1]],
                          tables.texel_m[type[2]], tables.texel_m[type[3]]};
     const V4f grazing = dz < -0.02f ? -dz : V4f{0.02f, 0.02f, 0.02f, 0.02f};
@@ -295,6 +359,13 @@ struct GroundBlockFrame {
         cg = bilinear ? sg : cg;
         cb = bilinear ? sb : cb;
     }
+    if (patches) {
+        // Times 1 where no patch tints: exact.
+        cr *= tint_r;
+        cg *= tint_g;
+        cb *= tint_b;
+    }
+    V4f visibility = {1.0f, 1.0f, 1.0f, 1.0f};
     const unsigned shaded =
         s.shadows ? LaneBits((flags & (SceneData::kShadows | SceneData::kSmallShadows)) != 0) & ok
                   : 0u;
@@ -302,9 +373,9 @@ struct GroundBlockFrame {
     if (shaded != 0 && in.block_visibility >= 0.0f && !small) {
         // The block's value on every lane whose cell a large caster can shade.
         const V4i lanes = (flags & (SceneData::kShadows | SceneData::kSmallShadows)) != 0;
-        sun *= lanes ? V4f{} + in.block_visibility : V4f{1.0f, 1.0f, 1.0f, 1.0f};
+        visibility = lanes ? V4f{} + in.block_visibility : visibility;
+        sun *= visibility;
     } else if (shaded != 0) {
-        V4f visibility = {1.0f, 1.0f, 1.0f, 1.0f};
         for (int l = 0; l < 4; ++l) {
             if (!(shaded & (1u << l))) continue;
             const Vec3f q_l = Vec3f(px[l], py[l], pz[l]) + Vec3f(0.0f, 0.0f, 0.01f);
@@ -320,9 +391,16 @@ struct GroundBlockFrame {
         // Multiplying by 1 where the scalar path does not multiply is exact.
         sun *= visibility;
     }
-    const V4f rad_r = cr * (f.sky_light[0] * bright + f.sun_light[0] * sun);
-    const V4f rad_g = cg * (f.sky_light[1] * bright + f.sun_light[1] * sun);
-    const V4f rad_b = cb * (f.sky_light[2] * bright + f.sun_light[2] * sun);
+    V4f rad_r = cr * (f.sky_light[0] * bright + f.sun_light[0] * sun);
+    V4f rad_g = cg * (f.sky_light[1] * bright + f.sun_light[1] * sun);
+    V4f rad_b = cb * (f.sky_light[2] * bright + f.sun_light[2] * sun);
+    if (patches) {
+        const V4i sheen = glare > 0.0f;
+        const V4f k_glare = 1.8f * visibility;
+        rad_r = sheen ? rad_r + (k_glare * glare_r - rad_r) * glare : rad_r;
+        rad_g = sheen ? rad_g + (k_glare * glare_g - rad_g) * glare : rad_g;
+        rad_b = sheen ? rad_b + (k_glare * glare_b - rad_b) * glare : rad_b;
+    }
     // SceneData::Haze.
     const V4f x = t * f.inv_haze_m;
     const V4f k = x / (1.0f + x);
@@ -332,7 +410,7 @@ struct GroundBlockFrame {
     const V4f out_b = near ? rad_b : rad_b + (f.horizon[2] - rad_b) * k;
     if (ok == 0xF) {
         std::memcpy(depth, &t, sizeof(t));
-        for (int l = 0; l < 4; ++l) ids[l] = -1;
+        std::memcpy(ids, &object, sizeof(object));
         // Four RGB triples, interleaved.
         const V4f o0 = {out_r[0], out_g[0], out_b[0], out_r[1]};
         const V4f o1 = {out_g[1], out_b[1], out_r[2], out_g[2]};
@@ -345,7 +423,7 @@ struct GroundBlockFrame {
     for (int l = 0; l < 4; ++l) {
         if (!(ok & (1u << l))) continue;
         depth[l] = t[l];
-        ids[l] = -1;
+        ids[l] = object[l];
         colour[3 * l + 0] = out_r[l];
         colour[3 * l + 1] = out_g[l];
         colour[3 * l + 2] = out_b[l];

@@ -248,6 +248,76 @@ inline Vec3f Irradiance(const SceneData& s, const Vec3f& n, float visibility) {
 
 // ------------------------------------------------------------------ shading
 
+// The ground type at p in a cell next to another type (kNearOtherGround):
+// curved, ragged outlines, the type whose smooth share, plus noise on the
+// scale of the cells and a little per-pixel fraying, is largest. node: the
+// cell's lower-left node; fu, fv: p's weights in the cell.
+inline std::size_t OutlineType(const SceneData& s, const Vec3f& p, std::size_t node, float fu,
+                               float fv, float jitter) {
+    const std::size_t up = node + static_cast<std::size_t>(s.nx + 1);
+    auto bilinear = [&](const std::vector<float>& f) {
+        const float a = f[node] + (f[node + 1] - f[node]) * fu;
+        const float b = f[up] + (f[up + 1] - f[up]) * fu;
+        return a + (b - a) * fv;
+    };
+    const Vec3f m = s.textures->macro.Sample(p.x(), p.y(), 0);
+    const float sand = bilinear(s.node_sand) + kOutlineNoise * m.x() + 0.06f * jitter;
+    const float brown = bilinear(s.node_brown) + kOutlineNoise * m.y() - 0.06f * jitter;
+    const float green = 1.0f - bilinear(s.node_sand) - bilinear(s.node_brown);
+    std::size_t type = static_cast<std::size_t>(GroundType::kGreenGrass);
+    float best = green;
+    if (sand > best) {
+        best = sand;
+        type = static_cast<std::size_t>(GroundType::kSand);
+    }
+    if (brown > best) type = static_cast<std::size_t>(GroundType::kBrownGrass);
+    return type;
+}
+
+// The confuser patches over the ground point p (a cell flagged kPatches):
+// dry-grass and sand patches replace the type and tint the texture to their
+// colour, glare patches add a sheen; *object becomes the patch's object.
+// bright: the ground's slow brightness at p (it moves the outlines a little).
+inline void ApplyPatches(const SceneData& s, const Vec3f& p, float bright, float jitter,
+                         std::size_t* type, Vec3f* tint, float* glare, Vec3f* glare_colour,
+                         std::int32_t* object) {
+    const GroundTextures& tx = *s.textures;
+    const auto [begin, end] = s.patch_grid.At(p.x(), p.y());
+    for (const std::uint32_t* it = begin; it != end; ++it) {
+        const GroundPatch& patch = s.patches[*it];
+        const float dx = p.x() - patch.center.x(), dy = p.y() - patch.center.y();
+        const float r2 = dx * dx + dy * dy;
+        const float outer = patch.radius_m * kPatchEdge;
+        if (r2 >= outer * outer) continue;
+        const float r = std::sqrt(r2);
+        // z = unit direction as a complex number; z^3 and z^5 by multiplication.
+        const float inv_r = r > 1e-6f ? 1.0f / r : 0.0f;
+        const float zr = dx * inv_r, zi = dy * inv_r;
+        const float z2r = zr * zr - zi * zi, z2i = 2.0f * zr * zi;
+        const float z3r = z2r * zr - z2i * zi, z3i = z2r * zi + z2i * zr;
+        const float z5r = z3r * z2r - z3i * z2i, z5i = z3r * z2i + z3i * z2r;
+        const float edge =
+            patch.radius_m * (1.0f + patch.a3_re * z3r - patch.a3_im * z3i + patch.a5_re * z5r -
+                              patch.a5_im * z5i + 0.5f * (bright - 1.0f));
+        if (patch.cls == ConfuserClass::kGlare) {
+            // Specular sheen: strongest in the middle, soft towards the rim.
+            const float w = Smoothstep01(1.0f - r / edge) * 1.6f;
+            if (w > 0.0f) {
+                *glare = std::max(*glare, std::min(1.0f, w));
+                *glare_colour = patch.colour;
+                *object = static_cast<std::int32_t>(patch.object);
+            }
+            continue;
+        }
+        if (r + 0.04f * patch.radius_m * jitter > edge) continue;
+        const std::size_t patch_type = static_cast<std::size_t>(
+            patch.cls == ConfuserClass::kSand ? GroundType::kSand : GroundType::kBrownGrass);
+        *type = patch_type;
+        *tint = patch.colour.cwiseQuotient(tx.detail[patch_type].mean);
+        *object = static_cast<std::int32_t>(patch.object);
+    }
+}
+
 // Radiance of the ground at the terrain point p seen along unit d from t
 // metres (pixel footprint t / f, stretched by the grazing angle); `dither`
 // in [0, 1); large_visibility: the sun's visibility past large casters when
@@ -284,68 +354,16 @@ inline Vec3f Irradiance(const SceneData& s, const Vec3f& n, float visibility) {
     const float s0 = l0[1] + (l0[3] - l0[1]) * fu, s1 = l1[1] + (l1[3] - l1[1]) * fu;
     const float bright = b0 + (b1 - b0) * fv;
     float sun = s0 + (s1 - s0) * fv;
-    auto bilinear = [&](const std::vector<float>& f) {
-        const float a = f[node] + (f[node + 1] - f[node]) * fu;
-        const float b = f[up] + (f[up + 1] - f[up]) * fu;
-        return a + (b - a) * fv;
-    };
     const std::size_t cell = static_cast<std::size_t>(j) * s.nx + i;
     const std::uint8_t flags = s.cell_flags[cell];
     std::size_t type = s.ground[cell];
     const float jitter = dither - 0.5f;
-    if (flags & SceneData::kNearOtherGround) {
-        // Curved, ragged outlines: the type whose smooth share, plus noise
-        // on the scale of the cells and a little per-pixel fraying, is largest.
-        const Vec3f m = tx.macro.Sample(p.x(), p.y(), 0);
-        const float sand = bilinear(s.node_sand) + kOutlineNoise * m.x() + 0.06f * jitter;
-        const float brown = bilinear(s.node_brown) + kOutlineNoise * m.y() - 0.06f * jitter;
-        const float green = 1.0f - bilinear(s.node_sand) - bilinear(s.node_brown);
-        type = static_cast<std::size_t>(GroundType::kGreenGrass);
-        float best = green;
-        if (sand > best) {
-            best = sand;
-            type = static_cast<std::size_t>(GroundType::kSand);
-        }
-        if (brown > best) type = static_cast<std::size_t>(GroundType::kBrownGrass);
-    }
+    if (flags & SceneData::kNearOtherGround) type = OutlineType(s, p, node, fu, fv, jitter);
     Vec3f tint = Vec3f::Ones();
     float glare = 0.0f;
     Vec3f glare_colour = Vec3f::Zero();
     if (flags & SceneData::kPatches) {
-        const auto [begin, end] = s.patch_grid.At(p.x(), p.y());
-        for (const std::uint32_t* it = begin; it != end; ++it) {
-            const GroundPatch& patch = s.patches[*it];
-            const float dx = p.x() - patch.center.x(), dy = p.y() - patch.center.y();
-            const float r2 = dx * dx + dy * dy;
-            const float outer = patch.radius_m * kPatchEdge;
-            if (r2 >= outer * outer) continue;
-            const float r = std::sqrt(r2);
-            // z = unit direction as a complex number; z^3 and z^5 by multiplication.
-            const float inv_r = r > 1e-6f ? 1.0f / r : 0.0f;
-            const float zr = dx * inv_r, zi = dy * inv_r;
-            const float z2r = zr * zr - zi * zi, z2i = 2.0f * zr * zi;
-            const float z3r = z2r * zr - z2i * zi, z3i = z2r * zi + z2i * zr;
-            const float z5r = z3r * z2r - z3i * z2i, z5i = z3r * z2i + z3i * z2r;
-            const float edge =
-                patch.radius_m * (1.0f + patch.a3_re * z3r - patch.a3_im * z3i + patch.a5_re * z5r -
-                                  patch.a5_im * z5i + 0.5f * (bright - 1.0f));
-            if (patch.cls == ConfuserClass::kGlare) {
-                // Specular sheen: strongest in the middle, soft towards the rim.
-                const float w = Smoothstep01(1.0f - r / edge) * 1.6f;
-                if (w > 0.0f) {
-                    glare = std::max(glare, std::min(1.0f, w));
-                    glare_colour = patch.colour;
-                    *object = static_cast<std::int32_t>(patch.object);
-                }
-                continue;
-            }
-            if (r + 0.04f * patch.radius_m * jitter > edge) continue;
-            const std::size_t patch_type = static_cast<std::size_t>(
-                patch.cls == ConfuserClass::kSand ? GroundType::kSand : GroundType::kBrownGrass);
-            type = patch_type;
-            tint = patch.colour.cwiseQuotient(tx.detail[patch_type].mean);
-            *object = static_cast<std::int32_t>(patch.object);
-        }
+        ApplyPatches(s, p, bright, jitter, &type, &tint, &glare, &glare_colour, object);
     }
     const Texture& tex = tx.detail[type];
     // Mip level for a footprint of t / f across and t / (f |d_z|) along the
