@@ -719,6 +719,12 @@ void CameraRenderer::CollectTruth(const Vec3f& origin, FrameTruth* truth) {
             }
             const std::int32_t id = row[u];
             if (id < 0) continue;
+            // A run of the same object along the row, counted at once (the
+            // sums are of integers, exact in a double in any order).
+            int last = u;
+            while (last + 1 < width_ && row[last + 1] == id) ++last;
+            const int first = u;
+            u = last;
             const ObjectKind kind = objects[static_cast<std::size_t>(id)].kind;
             if (kind != ObjectKind::kSample && kind != ObjectKind::kConfuser) continue;
             std::int32_t& slot = truth_slot_[static_cast<std::size_t>(id)];
@@ -726,18 +732,19 @@ void CameraRenderer::CollectTruth(const Vec3f& origin, FrameTruth* truth) {
                 slot = static_cast<std::int32_t>(truth_acc_.size());
                 TruthAccumulator a;
                 a.object = static_cast<std::uint32_t>(id);
-                a.x_min = a.x_max = u;
+                a.x_min = a.x_max = first;
                 a.y_min = a.y_max = v;
                 truth_acc_.push_back(a);
             }
             TruthAccumulator& a = truth_acc_[static_cast<std::size_t>(slot)];
-            a.x_min = std::min(a.x_min, u);
-            a.x_max = std::max(a.x_max, u);
+            const int n = last - first + 1;
+            a.x_min = std::min(a.x_min, first);
+            a.x_max = std::max(a.x_max, last);
             a.y_min = std::min(a.y_min, v);
             a.y_max = std::max(a.y_max, v);
-            a.sum_x += u;
-            a.sum_y += v;
-            ++a.count;
+            a.sum_x += 0.5 * static_cast<double>(first + last) * n;
+            a.sum_y += static_cast<double>(v) * n;
+            a.count += n;
         }
     }
     for (const TruthAccumulator& a : truth_acc_) {
