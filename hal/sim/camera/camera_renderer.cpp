@@ -17,6 +17,7 @@ namespace forager::hal::sim {
 
 using camera_internal::RenderPrimitive;
 using camera_internal::SceneData;
+using camera_internal::Sqrt4;
 using camera_internal::ToFloat;
 using camera_internal::ToInt;
 using camera_internal::V4f;
@@ -68,8 +69,6 @@ inline std::int32_t NoiseSum(std::uint64_t bits) {
                                      static_cast<std::uint32_t>((bits >> 32) & 0xFFFF) +
                                      static_cast<std::uint32_t>(bits >> 48));
 }
-
-inline V4f Sqrt4(V4f x) { return std::bit_cast<V4f>(_mm_sqrt_ps(std::bit_cast<__m128>(x))); }
 
 // Quantise of each lane, the four bytes in lane order.
 inline std::uint32_t Quantise4(V4f v) {

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <utility>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -35,6 +36,8 @@ inline V4f Load4(const float* p) {
 inline unsigned LaneBits(V4i mask) {
     return static_cast<unsigned>(_mm_movemask_ps(std::bit_cast<__m128>(mask)));
 }
+
+inline V4f Sqrt4(V4f x) { return std::bit_cast<V4f>(_mm_sqrt_ps(std::bit_cast<__m128>(x))); }
 
 inline V4f ToFloat(V4i x) { return __builtin_convertvector(x, V4f); }
 inline V4i ToInt(V4f x) { return __builtin_convertvector(x, V4i); }  // truncation, like a cast
@@ -314,23 +317,79 @@ struct GroundBlockFrame {
     V4f glare = {}, glare_r = {}, glare_g = {}, glare_b = {};
     V4i object = V4i{} - 1;
     const bool patches = (LaneBits((flags & static_cast<int>(SceneData::kPatches)) != 0) & ok) != 0;
-    if (special != 0) {
+    // The lanes' patch buckets: one for all (the usual case) runs
+    // ApplyPatches' steps on the lanes, patch by patch.
+    bool shared_bucket = special != 0;
+    std::pair<const std::uint32_t*, const std::uint32_t*> bucket{nullptr, nullptr};
+    for (int l = 0; l < 4 && shared_bucket; ++l) {
+        if (!(special & (1u << l))) continue;
+        const auto lane_bucket = s.patch_grid.At(px[l], py[l]);
+        if (bucket.first == nullptr && bucket.second == nullptr) {
+            bucket = lane_bucket;
+        } else if (lane_bucket != bucket) {
+            shared_bucket = false;
+        }
+    }
+    if (shared_bucket) {
+        const V4i lanes = ((flags & static_cast<int>(SceneData::kPatches)) != 0) & valid;
+        for (const std::uint32_t* it = bucket.first; it != bucket.second; ++it) {
+            const GroundPatch& patch = s.patches[*it];
+            const V4f ex = px - patch.center.x(), ey = py - patch.center.y();
+            const V4f rr = ex * ex + ey * ey;
+            const float outer = patch.radius_m * kPatchEdge;
+            const V4i inside = lanes & (rr < outer * outer);
+            if (LaneBits(inside) == 0) continue;
+            const V4f r = Sqrt4(rr);
+            const V4f inv_r = r > 1e-6f ? 1.0f / r : V4f{};
+            const V4f zr = ex * inv_r, zi = ey * inv_r;
+            const V4f z2r = zr * zr - zi * zi, z2i = 2.0f * zr * zi;
+            const V4f z3r = z2r * zr - z2i * zi, z3i = z2r * zi + z2i * zr;
+            const V4f z5r = z3r * z2r - z3i * z2i, z5i = z3r * z2i + z3i * z2r;
+            const V4f edge =
+                patch.radius_m * (1.0f + patch.a3_re * z3r - patch.a3_im * z3i + patch.a5_re * z5r -
+                                  patch.a5_im * z5i + 0.5f * (bright - 1.0f));
+            const V4i id = V4i{} + static_cast<std::int32_t>(patch.object);
+            if (patch.cls == ConfuserClass::kGlare) {
+                // Smoothstep01, std::min and std::max as the scalar path has them.
+                V4f x = 1.0f - r / edge;
+                x = x < 0.0f ? V4f{} : (x > 1.0f ? V4f{} + 1.0f : x);
+                const V4f w = x * x * (3.0f - 2.0f * x) * 1.6f;
+                const V4i hit = inside & (w > 0.0f);
+                const V4f capped = w < 1.0f ? w : V4f{} + 1.0f;
+                glare = hit ? (glare < capped ? capped : glare) : glare;
+                glare_r = hit ? V4f{} + patch.colour.x() : glare_r;
+                glare_g = hit ? V4f{} + patch.colour.y() : glare_g;
+                glare_b = hit ? V4f{} + patch.colour.z() : glare_b;
+                object = hit ? id : object;
+                continue;
+            }
+            const V4i hit = inside & !(r + 0.04f * patch.radius_m * jitter > edge);
+            if (LaneBits(hit) == 0) continue;
+            const GroundType patch_type =
+                patch.cls == ConfuserClass::kSand ? GroundType::kSand : GroundType::kBrownGrass;
+            const Vec3f tint =
+                patch.colour.cwiseQuotient(s.textures->detail[static_cast<std::size_t>(patch_type)].mean);
+            type = hit ? V4i{} + static_cast<std::int32_t>(patch_type) : type;
+            tint_r = hit ? V4f{} + tint.x() : tint_r;
+            tint_g = hit ? V4f{} + tint.y() : tint_g;
+            tint_b = hit ? V4f{} + tint.z() : tint_b;
+            object = hit ? id : object;
+        }
+    } else if (special != 0) {
         for (int l = 0; l < 4; ++l) {
             if (!(special & (1u << l))) continue;
             const Vec3f p_l(px[l], py[l], pz[l]);
             std::size_t type_l = static_cast<std::size_t>(type[l]);
-            {
-                Vec3f tint = Vec3f::Ones(), glare_colour = Vec3f::Zero();
-                float glare_l = 0.0f;
-                std::int32_t object_l = -1;
-                ApplyPatches(s, p_l, bright[l], jitter[l], &type_l, &tint, &glare_l,
-                             &glare_colour, &object_l);
-                tint_r[l] = tint.x(), tint_g[l] = tint.y(), tint_b[l] = tint.z();
-                glare[l] = glare_l;
-                glare_r[l] = glare_colour.x(), glare_g[l] = glare_colour.y();
-                glare_b[l] = glare_colour.z();
-                object[l] = object_l;
-            }
+            Vec3f tint = Vec3f::Ones(), glare_colour = Vec3f::Zero();
+            float glare_l = 0.0f;
+            std::int32_t object_l = -1;
+            ApplyPatches(s, p_l, bright[l], jitter[l], &type_l, &tint, &glare_l, &glare_colour,
+                         &object_l);
+            tint_r[l] = tint.x(), tint_g[l] = tint.y(), tint_b[l] = tint.z();
+            glare[l] = glare_l;
+            glare_r[l] = glare_colour.x(), glare_g[l] = glare_colour.y();
+            glare_b[l] = glare_colour.z();
+            object[l] = object_l;
             type[l] = static_cast<std::int32_t>(type_l);
         }
     }
