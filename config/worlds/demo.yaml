@@ -1,4 +1,4 @@
-# Demo world: a small green-grass field, so a whole mission (explore, find the
+# Demo world: a small (28 m x 28 m) green-grass field, so a whole mission (explore, find the
 # three samples, return home) finishes in under three minutes of wall time.
 # Generated from the seed (`forager run --seed N` overrides it); every seed
 # gives a valid world. Frame: x east, y north, z up, origin at the south-west
@@ -43,7 +43,7 @@ samples:
   boundary_margin_m: 2.0
   start_clearance_m: 6.0
 
-confusers: {flowers: 20, glare: 3, dry_grass: 4, sand: 2}
+confusers: {flowers: 10, glare: 2, dry_grass: 2, sand: 1}   # the density of a 40 m field with 20 flowers
 
 start: {clear_radius_m: 4.0}    # automatic: near the south-west corner, facing the middle
 sun: {azimuth_deg: 150.0, elevation_deg: 50.0}

@@ -6,9 +6,11 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 
@@ -53,6 +55,23 @@ inline std::string ReadWholeFile(const std::filesystem::path& path) {
     std::ostringstream text;
     text << in.rdbuf();
     return text.str();
+}
+
+// The number after "key": in a report.json (flat keys; the first match), NaN
+// when absent.
+inline double ReportNumber(const std::string& json, const std::string& key) {
+    const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
+    std::smatch m;
+    if (!std::regex_search(json, m, re)) return std::nan("");
+    return std::stod(m[1]);
+}
+
+// The string after "key": in a report.json, empty when absent.
+inline std::string ReportText(const std::string& json, const std::string& key) {
+    const std::regex re("\"" + key + "\": \"([^\"]*)\"");
+    std::smatch m;
+    if (!std::regex_search(json, m, re)) return "";
+    return m[1];
 }
 
 }  // namespace forager::testing

@@ -24,15 +24,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using forager::testing::ReadWholeFile;
+using forager::testing::ReportNumber;
 using forager::testing::RunForager;
 
-// The number after "key": in report.json (flat keys only).
-double ReportNumber(const std::string& json, const std::string& key) {
-    const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
-    std::smatch m;
-    if (!std::regex_search(json, m, re)) return std::nan("");
-    return std::stod(m[1]);
-}
 
 bool Wanted(const std::string& world) {
     const char* env = std::getenv("FORAGER_BENCH_MISSION_WORLDS");

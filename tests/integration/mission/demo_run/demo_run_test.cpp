@@ -5,9 +5,7 @@
 // loop; it takes minutes of wall time (the folder's timeout_s allows it).
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <filesystem>
-#include <regex>
 #include <string>
 
 #include "tests/integration/mission/forager_process.hpp"
@@ -15,21 +13,9 @@
 namespace {
 
 using forager::testing::ReadWholeFile;
+using forager::testing::ReportNumber;
+using forager::testing::ReportText;
 using forager::testing::RunForager;
-
-double Number(const std::string& json, const std::string& key) {
-    const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
-    std::smatch m;
-    if (!std::regex_search(json, m, re)) return std::nan("");
-    return std::stod(m[1]);
-}
-
-std::string Text(const std::string& json, const std::string& key) {
-    const std::regex re("\"" + key + "\": \"([^\"]*)\"");
-    std::smatch m;
-    if (!std::regex_search(json, m, re)) return "";
-    return m[1];
-}
 
 TEST(DemoRun, EverySampleIsFoundAndTheRoverComesHome) {
     const std::filesystem::path models =
@@ -46,14 +32,14 @@ TEST(DemoRun, EverySampleIsFoundAndTheRoverComesHome) {
     const std::string report = ReadWholeFile(dir / "report.json");
     ASSERT_FALSE(report.empty()) << r.output;
 
-    EXPECT_EQ(Text(report, "final_state"), "done") << report;
-    EXPECT_EQ(Number(report, "samples_placed"), 3.0);
-    EXPECT_EQ(Number(report, "samples_found"), Number(report, "samples_placed"))
+    EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
+    EXPECT_EQ(ReportNumber(report, "samples_placed"), 3.0);
+    EXPECT_EQ(ReportNumber(report, "samples_found"), ReportNumber(report, "samples_placed"))
         << "every demo sample detected, approached and collected";
-    EXPECT_GE(Number(report, "coverage_pct"), 95.0) << "the cameras passed over the field";
-    EXPECT_LT(Number(report, "home_distance_m"), 1.0) << "the rover ends within 1 m of its start";
-    EXPECT_LT(Number(report, "ate_mean_m"), 0.6) << "SPC-SLAM kept the pose";
-    EXPECT_EQ(Text(report, "faults_ever"), "none");
+    EXPECT_GE(ReportNumber(report, "coverage_pct"), 95.0) << "the cameras passed over the field";
+    EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0) << "the rover ends within 1 m of its start";
+    EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "SPC-SLAM kept the pose";
+    EXPECT_EQ(ReportText(report, "faults_ever"), "none");
 }
 
 }  // namespace

@@ -5,13 +5,7 @@
 // detection (the perception tests and the demo cover that).
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <regex>
-#include <sstream>
 #include <string>
 
 #include "tests/integration/mission/forager_process.hpp"
@@ -21,21 +15,9 @@ namespace {
 using Result = forager::testing::ForagerResult;
 using forager::testing::RunForager;
 using forager::testing::ReadWholeFile;
+using forager::testing::ReportNumber;
+using forager::testing::ReportText;
 
-// The number after "key": in the report (flat keys only).
-double Number(const std::string& json, const std::string& key) {
-    const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
-    std::smatch m;
-    if (!std::regex_search(json, m, re)) return std::nan("");
-    return std::stod(m[1]);
-}
-
-std::string Text(const std::string& json, const std::string& key) {
-    const std::regex re("\"" + key + "\": \"([^\"]*)\"");
-    std::smatch m;
-    if (!std::regex_search(json, m, re)) return "";
-    return m[1];
-}
 
 TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
     const auto dir = std::filesystem::temp_directory_path() / "forager-mission-tiny";
@@ -47,14 +29,14 @@ TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
     const std::string report = ReadWholeFile(dir / "report.json");
     ASSERT_FALSE(report.empty()) << r.output;
 
-    EXPECT_EQ(Text(report, "final_state"), "done") << report;
-    EXPECT_EQ(Text(report, "return_reason"), "area covered");
-    EXPECT_LT(Number(report, "home_distance_m"), 1.0) << "the rover ends within 1 m of its start";
-    EXPECT_GE(Number(report, "coverage_pct"), 75.0) << "the footprint passed over the field";
-    EXPECT_LT(Number(report, "ate_mean_m"), 0.6) << "SPC-SLAM kept the pose";
-    EXPECT_EQ(Number(report, "deadline_misses"), 0.0);
-    EXPECT_EQ(Number(report, "samples_placed"), 1.0);
-    EXPECT_LT(Number(report, "mission_s"), 600.0);
+    EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
+    EXPECT_EQ(ReportText(report, "return_reason"), "area covered");
+    EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0) << "the rover ends within 1 m of its start";
+    EXPECT_GE(ReportNumber(report, "coverage_pct"), 75.0) << "the footprint passed over the field";
+    EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "SPC-SLAM kept the pose";
+    EXPECT_EQ(ReportNumber(report, "deadline_misses"), 0.0);
+    EXPECT_EQ(ReportNumber(report, "samples_placed"), 1.0);
+    EXPECT_LT(ReportNumber(report, "mission_s"), 600.0);
 
     for (const char* file : {"report.html", "map.png", "drivability.pgm", "drivability.yaml",
                              "path.geojson", "trajectory_estimate.tum", "trajectory_truth.tum",
