@@ -91,10 +91,11 @@ struct LaneLevels {
 struct GroundTextureTables {
     static constexpr int kMaxLevels = 16;
     const std::uint32_t* texels[3 * kMaxLevels] = {};
-    float fixed_per_m[3 * kMaxLevels] = {};
-    float nq[3 * kMaxLevels] = {};  // level edge / 4
-    std::int32_t mask[3 * kMaxLevels] = {};
-    float scale[3] = {}, bias[3] = {}, texel_m[3] = {};
+    // Per entry, one 16-byte load: fixed_per_m, level edge / 4, the mask's
+    // bits and the texture's scale.
+    alignas(16) float record[3 * kMaxLevels][4] = {};
+    float bias[3] = {}, texel_m[3] = {};
+    bool one_bias = true;  // the three textures' biases are equal (bias[0])
     detail::LaneLevels macro;  // level 0 of the macro texture on every lane
     bool usable = false;  // every detail texture has at most kMaxLevels levels
 
@@ -115,16 +116,17 @@ struct GroundTextureTables {
                 usable = false;
                 return;
             }
-            scale[type] = t.scale;
             bias[type] = t.bias;
+            one_bias = one_bias && t.bias == bias[0];
             texel_m[type] = t.texel_m;
             for (int k = 0; k < kMaxLevels; ++k) {
                 const Texture::Level& l = t.levels[static_cast<std::size_t>(std::min(k, count - 1))];
                 const int e = type * kMaxLevels + k;
                 texels[e] = t.texels.data() + l.offset;
-                fixed_per_m[e] = l.fixed_per_m;
-                nq[e] = static_cast<float>(l.n >> 2);
-                mask[e] = l.mask;
+                record[e][0] = l.fixed_per_m;
+                record[e][1] = static_cast<float>(l.n >> 2);
+                record[e][2] = std::bit_cast<float>(l.mask);
+                record[e][3] = t.scale;
             }
         }
     }
@@ -134,15 +136,16 @@ namespace detail {
 
 // The lanes' levels: entry = type * kMaxLevels + level (already clamped).
 inline void SetLanes(const GroundTextureTables& t, V4i type, V4i entry, LaneLevels* out) {
-    for (int l = 0; l < 4; ++l) {
-        const std::size_t e = static_cast<std::size_t>(entry[l]);
-        out->texels[l] = t.texels[e];
-        out->fixed_per_m[l] = t.fixed_per_m[e];
-        out->nq[l] = t.nq[e];
-        out->mask[l] = t.mask[e];
-    }
-    out->scale = V4f{t.scale[type[0]], t.scale[type[1]], t.scale[type[2]], t.scale[type[3]]};
-    out->bias = V4f{t.bias[type[0]], t.bias[type[1]], t.bias[type[2]], t.bias[type[3]]};
+    __m128 r0 = _mm_load_ps(t.record[entry[0]]), r1 = _mm_load_ps(t.record[entry[1]]);
+    __m128 r2 = _mm_load_ps(t.record[entry[2]]), r3 = _mm_load_ps(t.record[entry[3]]);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    out->fixed_per_m = std::bit_cast<V4f>(r0);
+    out->nq = std::bit_cast<V4f>(r1);
+    out->mask = std::bit_cast<V4i>(r2);
+    out->scale = std::bit_cast<V4f>(r3);
+    for (int l = 0; l < 4; ++l) out->texels[l] = t.texels[entry[l]];
+    out->bias = t.one_bias ? V4f{} + t.bias[0]
+                           : V4f{t.bias[type[0]], t.bias[type[1]], t.bias[type[2]], t.bias[type[3]]};
 }
 
 inline V4i LoadTexels(const LaneLevels& l, V4i index) {
