@@ -394,8 +394,13 @@ void CameraRenderer::RenderGroundAndSky(const Eigen::Matrix3f& r, const Vec3f& o
     const SceneData& s = scene_->data();
     const float inv_f = static_cast<float>(1.0 / spec_.focal_length_px);
     const float t_max = static_cast<float>(options_.max_range_m);
+    // r times the pixel's ray, written out in the order Eigen sums it (the
+    // product was a function call per node).
     auto direction = [&](std::size_t i) {
-        return Vec3f(r * Vec3f(rays_[3 * i], rays_[3 * i + 1], rays_[3 * i + 2]));
+        const float rx = rays_[3 * i], ry = rays_[3 * i + 1], rz = rays_[3 * i + 2];
+        return Vec3f(r(0, 0) * rx + (r(0, 1) * ry + r(0, 2) * rz),
+                     r(1, 0) * rx + (r(1, 1) * ry + r(1, 2) * rz),
+                     r(2, 0) * rx + (r(2, 1) * ry + r(2, 2) * rz));
     };
     // March from `start` (a distance believed short of the hit); 0 for none.
     auto march = [&](const Vec3f& d, float start) {
