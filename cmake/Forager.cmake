@@ -43,10 +43,13 @@ function(forager_add_gtest target)
     # Labels are a list, which gtest_discover_tests cannot pass through its
     # PROPERTIES (the ';' splits it into two properties). Set them from a file
     # CTest reads after the discovered tests, on the list discovery defines.
+    # COST: tests allowed longer start first when `ctest -j` has no timings
+    # of an earlier run (a fresh clone), so the long ones do not start last.
     set(labels_file "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
     file(WRITE "${labels_file}"
         "if(${target}_TESTS)\n"
-        "  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${ARG_MODULE};${ARG_KIND}\")\n"
+        "  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${ARG_MODULE};${ARG_KIND}\"\n"
+        "                      COST ${ARG_TIMEOUT})\n"
         "endif()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_file}")
 endfunction()
