@@ -78,7 +78,8 @@ inline V4i TexelIndex4(V4i i, V4i j, V4f nq) {
 
 // One texture level per lane: where its texels are and how to address them.
 struct LaneLevels {
-    const std::uint32_t* texels[4] = {nullptr, nullptr, nullptr, nullptr};
+    const std::uint32_t* base = nullptr;
+    V4i offset = {};  // of each lane's level from base, in texels
     V4f fixed_per_m = {}, nq = {}, scale = {}, bias = {};
     V4i mask = {};
 };
@@ -90,24 +91,26 @@ struct LaneLevels {
 // repeating its last (Texture::Sample and Fetch clamp the same way).
 struct GroundTextureTables {
     static constexpr int kMaxLevels = 16;
-    const std::uint32_t* texels[3 * kMaxLevels] = {};
+    const std::uint32_t* texels = nullptr;  // GroundTextures::detail_texels
     // Per entry, one 16-byte load: fixed_per_m, level edge / 4, the mask's
-    // bits and the texture's scale.
+    // bits and the level's offset into texels.
     alignas(16) float record[3 * kMaxLevels][4] = {};
-    float bias[3] = {}, texel_m[3] = {};
-    bool one_bias = true;  // the three textures' biases are equal (bias[0])
+    float scale[3] = {}, bias[3] = {}, texel_m[3] = {};
+    bool one_scale = true, one_bias = true;  // the three textures' are equal ([0])
     detail::LaneLevels macro;  // level 0 of the macro texture on every lane
     bool usable = false;  // every detail texture has at most kMaxLevels levels
 
     explicit GroundTextureTables(const GroundTextures& tx) {
         if (tx.macro.levels.empty()) return;
         const Texture::Level& m = tx.macro.levels[0];
-        for (int l = 0; l < 4; ++l) macro.texels[l] = tx.macro.texels.data() + m.offset;
+        macro.base = tx.macro.texels.data() + m.offset;
         macro.fixed_per_m = V4f{} + m.fixed_per_m;
         macro.nq = V4f{} + static_cast<float>(m.n >> 2);
         macro.mask = V4i{} + m.mask;
         macro.scale = V4f{} + tx.macro.scale;
         macro.bias = V4f{} + tx.macro.bias;
+        if (tx.detail_texels.size() > 0x7FFFFFFFu) return;
+        texels = tx.detail_texels.data();
         usable = true;
         for (int type = 0; type < 3; ++type) {
             const Texture& t = tx.detail[static_cast<std::size_t>(type)];
@@ -116,17 +119,24 @@ struct GroundTextureTables {
                 usable = false;
                 return;
             }
+            if (t.texels.size() + tx.detail_offset[static_cast<std::size_t>(type)] >
+                tx.detail_texels.size()) {
+                usable = false;
+                return;
+            }
+            scale[type] = t.scale;
             bias[type] = t.bias;
+            one_scale = one_scale && t.scale == scale[0];
             one_bias = one_bias && t.bias == bias[0];
             texel_m[type] = t.texel_m;
             for (int k = 0; k < kMaxLevels; ++k) {
                 const Texture::Level& l = t.levels[static_cast<std::size_t>(std::min(k, count - 1))];
                 const int e = type * kMaxLevels + k;
-                texels[e] = t.texels.data() + l.offset;
                 record[e][0] = l.fixed_per_m;
                 record[e][1] = static_cast<float>(l.n >> 2);
                 record[e][2] = std::bit_cast<float>(l.mask);
-                record[e][3] = t.scale;
+                record[e][3] = std::bit_cast<float>(static_cast<std::int32_t>(
+                    tx.detail_offset[static_cast<std::size_t>(type)] + l.offset));
             }
         }
     }
@@ -142,17 +152,19 @@ inline void SetLanes(const GroundTextureTables& t, V4i type, V4i entry, LaneLeve
     out->fixed_per_m = std::bit_cast<V4f>(r0);
     out->nq = std::bit_cast<V4f>(r1);
     out->mask = std::bit_cast<V4i>(r2);
-    out->scale = std::bit_cast<V4f>(r3);
-    for (int l = 0; l < 4; ++l) out->texels[l] = t.texels[entry[l]];
+    out->offset = std::bit_cast<V4i>(r3);
+    out->base = t.texels;
+    out->scale = t.one_scale
+                     ? V4f{} + t.scale[0]
+                     : V4f{t.scale[type[0]], t.scale[type[1]], t.scale[type[2]], t.scale[type[3]]};
     out->bias = t.one_bias ? V4f{} + t.bias[0]
                            : V4f{t.bias[type[0]], t.bias[type[1]], t.bias[type[2]], t.bias[type[3]]};
 }
 
 inline V4i LoadTexels(const LaneLevels& l, V4i index) {
-    return V4i{static_cast<std::int32_t>(l.texels[0][index[0]]),
-               static_cast<std::int32_t>(l.texels[1][index[1]]),
-               static_cast<std::int32_t>(l.texels[2][index[2]]),
-               static_cast<std::int32_t>(l.texels[3][index[3]])};
+    const V4i at = l.offset + index;
+    return V4i{static_cast<std::int32_t>(l.base[at[0]]), static_cast<std::int32_t>(l.base[at[1]]),
+               static_cast<std::int32_t>(l.base[at[2]]), static_cast<std::int32_t>(l.base[at[3]])};
 }
 
 // Texture::Fetch per lane.

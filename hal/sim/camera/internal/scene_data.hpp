@@ -113,6 +113,11 @@ void PackTexture(const std::vector<float>& rgb, Texture* t);
 struct GroundTextures {
     std::array<Texture, 3> detail;  // by GroundType
     Texture macro;
+    // The three detail textures' texels once more, back to back (detail k
+    // from detail_offset[k]): the renderer's 4-pixel path addresses any
+    // lane's texture from one base.
+    std::vector<std::uint32_t> detail_texels;
+    std::array<std::size_t, 3> detail_offset{};
 };
 GroundTextures BakeGroundTextures(std::uint64_t seed);
 // The textures of `seed`, baked once per process and shared (thread-safe).

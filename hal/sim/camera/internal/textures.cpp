@@ -322,6 +322,11 @@ GroundTextures BakeGroundTextures(std::uint64_t seed) {
     BakeSand(s + 200, &out.detail[static_cast<std::size_t>(GroundType::kSand)]);
     BakeBrownGrass(s + 300, &out.detail[static_cast<std::size_t>(GroundType::kBrownGrass)]);
     BakeMacro(s + 400, &out.macro);
+    for (std::size_t k = 0; k < out.detail.size(); ++k) {
+        out.detail_offset[k] = out.detail_texels.size();
+        out.detail_texels.insert(out.detail_texels.end(), out.detail[k].texels.begin(),
+                                 out.detail[k].texels.end());
+    }
     return out;
 }
 
