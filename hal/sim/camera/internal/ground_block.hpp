@@ -130,7 +130,8 @@ struct GroundTextureTables {
             one_bias = one_bias && t.bias == bias[0];
             texel_m[type] = t.texel_m;
             for (int k = 0; k < kMaxLevels; ++k) {
-                const Texture::Level& l = t.levels[static_cast<std::size_t>(std::min(k, count - 1))];
+                const Texture::Level& l =
+                    t.levels[static_cast<std::size_t>(std::min(k, count - 1))];
                 const int e = type * kMaxLevels + k;
                 record[e][0] = l.fixed_per_m;
                 record[e][1] = static_cast<float>(l.n >> 2);
@@ -157,8 +158,9 @@ inline void SetLanes(const GroundTextureTables& t, V4i type, V4i entry, LaneLeve
     out->scale = t.one_scale
                      ? V4f{} + t.scale[0]
                      : V4f{t.scale[type[0]], t.scale[type[1]], t.scale[type[2]], t.scale[type[3]]};
-    out->bias = t.one_bias ? V4f{} + t.bias[0]
-                           : V4f{t.bias[type[0]], t.bias[type[1]], t.bias[type[2]], t.bias[type[3]]};
+    out->bias = t.one_bias
+                    ? V4f{} + t.bias[0]
+                    : V4f{t.bias[type[0]], t.bias[type[1]], t.bias[type[2]], t.bias[type[3]]};
 }
 
 inline V4i LoadTexels(const LaneLevels& l, V4i index) {
@@ -232,10 +234,9 @@ struct GroundBlockFrame {
 // Writes depth, ids and
 // colour (3 floats a pixel) of the lanes it returns set. Inlined into the
 // row loop: as a call, passing the block cost a sixth of its work.
-[[gnu::always_inline]] inline unsigned ShadeGroundBlock4(const SceneData& s, const GroundTextureTables& tables,
-                                  const GroundBlockFrame& f, const GroundBlockInput& in,
-                                  float* depth,
-                                  std::int32_t* ids, float* colour) {
+[[gnu::always_inline]] inline unsigned ShadeGroundBlock4(
+    const SceneData& s, const GroundTextureTables& tables, const GroundBlockFrame& f,
+    const GroundBlockInput& in, float* depth, std::int32_t* ids, float* colour) {
     constexpr float kInf = std::numeric_limits<float>::infinity();
     const V4f rx = Load4(in.ray_x), ry = Load4(in.ray_y), rz = Load4(in.ray_z);
     const V4f dx = f.r[0] * rx + (f.r[1] * ry + f.r[2] * rz);
@@ -382,8 +383,9 @@ struct GroundBlockFrame {
             if (LaneBits(hit) == 0) continue;
             const GroundType patch_type =
                 patch.cls == ConfuserClass::kSand ? GroundType::kSand : GroundType::kBrownGrass;
-            const Vec3f tint =
-                patch.colour.cwiseQuotient(s.textures->detail[static_cast<std::size_t>(patch_type)].mean);
+            const Texture& patch_texture =
+                s.textures->detail[static_cast<std::size_t>(patch_type)];
+            const Vec3f tint = patch.colour.cwiseQuotient(patch_texture.mean);
             type = hit ? V4i{} + static_cast<std::int32_t>(patch_type) : type;
             tint_r = hit ? V4f{} + tint.x() : tint_r;
             tint_g = hit ? V4f{} + tint.y() : tint_g;
@@ -443,7 +445,8 @@ struct GroundBlockFrame {
     const unsigned shaded =
         s.shadows ? LaneBits((flags & (SceneData::kShadows | SceneData::kSmallShadows)) != 0) & ok
                   : 0u;
-    const bool small = (LaneBits((flags & static_cast<int>(SceneData::kSmallShadows)) != 0) & shaded) != 0;
+    const bool small =
+        (LaneBits((flags & static_cast<int>(SceneData::kSmallShadows)) != 0) & shaded) != 0;
     if (shaded != 0 && in.block_visibility >= 0.0f && !small) {
         // The block's value on every lane whose cell a large caster can shade.
         const V4i lanes = (flags & (SceneData::kShadows | SceneData::kSmallShadows)) != 0;
