@@ -69,19 +69,25 @@ struct GroundBlockInput {
 
 namespace detail {
 
-// Texture::TexelIndex of each lane; nq = n / 4 of the lane's level (a power
-// of two, so the product is exact in float).
-inline V4i TexelIndex4(V4i i, V4i j, V4f nq) {
-    const V4i row = ToInt(ToFloat(j >> 2) * nq);
-    return ((row + (i >> 2)) << 4) + (((j & 3) << 2) | (i & 3));
+// Texture::TexelIndex of each lane as a row part plus a column part (the
+// block's low bits and the rest are disjoint, so the sum is the index): a
+// bilinear fetch needs two of each for its four texels. nq = n / 4 of the
+// lane's level; (j / 4) nq stays below 2^16 for n <= 1024, so the 16-bit
+// multiply is exact.
+inline V4i TexelRow(V4i j, V4i nq) {
+    const V4i row = std::bit_cast<V4i>(
+        _mm_mullo_epi16(std::bit_cast<__m128i>(j >> 2), std::bit_cast<__m128i>(nq)));
+    return (row << 4) + ((j & 3) << 2);
 }
+inline V4i TexelColumn(V4i i) { return ((i >> 2) << 4) + (i & 3); }
+inline constexpr int kMaxTextureEdge = 1024;
 
 // One texture level per lane: where its texels are and how to address them.
 struct LaneLevels {
     const std::uint32_t* base = nullptr;
     V4i offset = {};  // of each lane's level from base, in texels
-    V4f fixed_per_m = {}, nq = {}, scale = {}, bias = {};
-    V4i mask = {};
+    V4f fixed_per_m = {}, scale = {}, bias = {};
+    V4i nq = {}, mask = {};
 };
 
 }  // namespace detail
@@ -92,8 +98,8 @@ struct LaneLevels {
 struct GroundTextureTables {
     static constexpr int kMaxLevels = 16;
     const std::uint32_t* texels = nullptr;  // GroundTextures::detail_texels
-    // Per entry, one 16-byte load: fixed_per_m, level edge / 4, the mask's
-    // bits and the level's offset into texels.
+    // Per entry, one 16-byte load: fixed_per_m, and the bits of the level
+    // edge / 4, the mask and the level's offset into texels.
     alignas(16) float record[3 * kMaxLevels][4] = {};
     float scale[3] = {}, bias[3] = {}, texel_m[3] = {};
     bool one_scale = true, one_bias = true;  // the three textures' are equal ([0])
@@ -105,7 +111,8 @@ struct GroundTextureTables {
         const Texture::Level& m = tx.macro.levels[0];
         macro.base = tx.macro.texels.data() + m.offset;
         macro.fixed_per_m = V4f{} + m.fixed_per_m;
-        macro.nq = V4f{} + static_cast<float>(m.n >> 2);
+        if (m.n > detail::kMaxTextureEdge) return;
+        macro.nq = V4i{} + (m.n >> 2);
         macro.mask = V4i{} + m.mask;
         macro.scale = V4f{} + tx.macro.scale;
         macro.bias = V4f{} + tx.macro.bias;
@@ -134,7 +141,11 @@ struct GroundTextureTables {
                     t.levels[static_cast<std::size_t>(std::min(k, count - 1))];
                 const int e = type * kMaxLevels + k;
                 record[e][0] = l.fixed_per_m;
-                record[e][1] = static_cast<float>(l.n >> 2);
+                if (l.n > detail::kMaxTextureEdge) {
+                    usable = false;
+                    return;
+                }
+                record[e][1] = std::bit_cast<float>(static_cast<std::int32_t>(l.n >> 2));
                 record[e][2] = std::bit_cast<float>(l.mask);
                 record[e][3] = std::bit_cast<float>(static_cast<std::int32_t>(
                     tx.detail_offset[static_cast<std::size_t>(type)] + l.offset));
@@ -151,7 +162,7 @@ inline void SetLanes(const GroundTextureTables& t, V4i type, V4i entry, LaneLeve
     __m128 r2 = _mm_load_ps(t.record[entry[2]]), r3 = _mm_load_ps(t.record[entry[3]]);
     _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
     out->fixed_per_m = std::bit_cast<V4f>(r0);
-    out->nq = std::bit_cast<V4f>(r1);
+    out->nq = std::bit_cast<V4i>(r1);
     out->mask = std::bit_cast<V4i>(r2);
     out->offset = std::bit_cast<V4i>(r3);
     out->base = t.texels;
@@ -173,7 +184,7 @@ inline V4i LoadTexels(const LaneLevels& l, V4i index) {
 inline void Fetch4(const LaneLevels& l, V4f x, V4f y, V4f* r, V4f* g, V4f* b) {
     const V4i i = (ToInt(x * l.fixed_per_m) >> 8) & l.mask;
     const V4i j = (ToInt(y * l.fixed_per_m) >> 8) & l.mask;
-    const V4i w = LoadTexels(l, TexelIndex4(i, j, l.nq));
+    const V4i w = LoadTexels(l, TexelRow(j, l.nq) + TexelColumn(i));
     *r = ToFloat(w & 0xFF) * l.scale + l.bias;
     *g = ToFloat((w >> 8) & 0xFF) * l.scale + l.bias;
     *b = ToFloat((w >> 16) & 0xFF) * l.scale + l.bias;
@@ -189,10 +200,12 @@ inline void Sample4(const LaneLevels& l, V4f x, V4f y, V4f* r, V4f* g, V4f* b) {
     const V4i i1 = (i0 + 1) & l.mask, j1 = (j0 + 1) & l.mask;
     const V4f wu = ToFloat(uf & 255), wv = ToFloat(vf & 255);
     const V4f iu = 256.0f - wu, iv = 256.0f - wv;
-    const V4i a = LoadTexels(l, TexelIndex4(i0, j0, l.nq));
-    const V4i bb = LoadTexels(l, TexelIndex4(i1, j0, l.nq));
-    const V4i c = LoadTexels(l, TexelIndex4(i0, j1, l.nq));
-    const V4i d = LoadTexels(l, TexelIndex4(i1, j1, l.nq));
+    const V4i row0 = TexelRow(j0, l.nq), row1 = TexelRow(j1, l.nq);
+    const V4i column0 = TexelColumn(i0), column1 = TexelColumn(i1);
+    const V4i a = LoadTexels(l, row0 + column0);
+    const V4i bb = LoadTexels(l, row0 + column1);
+    const V4i c = LoadTexels(l, row1 + column0);
+    const V4i d = LoadTexels(l, row1 + column1);
     const V4f k = l.scale * (1.0f / 65536.0f);
     auto channel = [&](int shift) {
         const V4f top = ToFloat((a >> shift) & 0xFF) * iu + ToFloat((bb >> shift) & 0xFF) * wu;
