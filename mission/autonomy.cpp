@@ -286,6 +286,18 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
     lidar_history_.Query(cloud.stamp, &odom);
     const estimation::slam::SlamStepResult r = slam_.MapScan(cloud, PoseOf(odom));
     if (r.keyframe_added) ++keyframes_;
+    // One line per revolution: whether CC-ICP's registration was taken, how far it moved the
+    // prior, and the scores that decided it (diagnoses map corrections the odometry cannot do).
+    log_->Log(hal::LogLevel::kDebug, "slam",
+              "t %.2f reg %s (icp %s, %d corr, rms %.3f m) step %.3f m %.4f rad, eq7 %.3f "
+              "eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f%s",
+              ToSeconds(cloud.stamp), r.registration_accepted ? "accepted" : "rejected",
+              r.icp.valid ? "valid" : "invalid", r.icp.correspondences, r.icp.rms_residual_m,
+              estimation::slam::Se2Distance(r.pose, r.prior_in_map),
+              estimation::slam::WrapAngle(r.pose.theta_rad - r.prior_in_map.theta_rad),
+              r.scores.registration_uncertainty, r.scores.map_uncertainty, r.prior_in_map.x_m,
+              r.prior_in_map.y_m, r.prior_in_map.theta_rad, r.pose.x_m,
+              r.pose.y_m, r.pose.theta_rad, r.keyframe_added ? ", keyframe" : "");
     if (slam_.params().prior_in_map_frame && r.registration_accepted) {
         correction_queue_.TryPush({r.pose, slam_.RegistrationCovariance(), cloud.stamp});
     }
