@@ -63,7 +63,13 @@ SlamStepResult SpcSlam::Process(const LabelledCloud& cloud, const Pose2& prior_o
 SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& prior_odom) {
     SlamStepResult result;
     ScanCloud scan = local_map_.Prepare(cloud);  // eq. 1-3
-    if (have_prior_) path_m_ += Se2Distance(last_prior_, prior_odom);
+    if (have_prior_) {
+        const double step_m = Se2Distance(last_prior_, prior_odom);
+        path_m_ += step_m;
+        path_since_accepted_m_ += step_m;
+        turn_since_accepted_rad_ +=
+            std::abs(WrapAngle(prior_odom.theta_rad - last_prior_.theta_rad));
+    }
     last_prior_ = prior_odom;
     have_prior_ = true;
 
@@ -88,10 +94,20 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& prior_o
         result.icp = icp_.Register(model, scene, prior_map);
         result.icp.residuals_m.clear();
         const Pose2 registered = result.icp.transform;
+        double bound_m = params_.max_correction_m, bound_rad = params_.max_correction_rad;
+        if (params_.odometry_slip_fraction > 0.0) {
+            bound_m = std::min(bound_m,
+                               params_.correction_floor_m +
+                                   params_.odometry_slip_fraction * path_since_accepted_m_);
+        }
+        if (params_.odometry_turn_fraction > 0.0) {
+            bound_rad = std::min(bound_rad,
+                                 params_.correction_floor_rad +
+                                     params_.odometry_turn_fraction * turn_since_accepted_rad_);
+        }
         const bool within_bounds =
-            Se2Distance(registered, prior_map) <= params_.max_correction_m &&
-            std::abs(WrapAngle(registered.theta_rad - prior_map.theta_rad)) <=
-                params_.max_correction_rad;
+            Se2Distance(registered, prior_map) <= bound_m &&
+            std::abs(WrapAngle(registered.theta_rad - prior_map.theta_rad)) <= bound_rad;
         // Eq. 4-7 of the registered scan P-bar.
         result.scores = ScoreScan(global_map_.Lookup(), ToMapVoxels(scan, registered),
                                   global_map_.cell_size_m(), params_.scores);
@@ -100,6 +116,8 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& prior_o
         if (result.registration_accepted) pose = registered;
     }
     if (result.registration_accepted) {
+        path_since_accepted_m_ = 0.0;
+        turn_since_accepted_rad_ = 0.0;
         if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose, Se2Inverse(prior_odom));
     } else {
         // The map uncertainty of an unaccepted pose says nothing; score at the prior.

@@ -8,8 +8,10 @@
 //     prior carried into the map frame by the current map<-odom correction;
 //  3. scores eq. 4-7 of the registered scan; the registration is accepted
 //     when CC-ICP found enough correspondences, stayed within the prior's
-//     correction bounds, and the registration uncertainty condition (eq. 7)
-//     holds; otherwise the pose is the prior carried by the last correction;
+//     correction bounds (max_correction_*, and what the odometry since the last
+//     accepted registration can have got wrong: odometry_slip_fraction), and the
+//     registration uncertainty condition (eq. 7) holds; otherwise the pose is
+//     the prior carried by the last correction;
 //  4. keyframe: added when the map uncertainty condition (eq. 6) holds and
 //     the registration was accepted, or forced once delta_max has been
 //     travelled since the last keyframe; never within delta_min of any
@@ -77,6 +79,22 @@ struct SpcSlamParams {
     int max_edge_icp_points = 700;    // the same for the K edge registrations of a keyframe
     double max_correction_m = 2.0;    // a registration may move the prior this much ...
     double max_correction_rad = 0.35;  // ... and turn it this much
+    // Odometry consistency of an accepted registration. Each accepted registration resets the
+    // prior's error to the registration's own (registration_sigma_*), and from then on wheel
+    // odometry can be wrong by at most the motion it claims: slip only ever makes the wheels
+    // report motion that did not happen (a stalled rover's spinning wheels: the whole of it),
+    // and the gyro keeps the heading to a fraction of the turn. So the prior's translation
+    // error is bounded by correction_floor_m + odometry_slip_fraction x (odometry path since
+    // the last accepted registration), its heading error by correction_floor_rad +
+    // odometry_turn_fraction x (turn since then). A registration that moves the prior further
+    // contradicts both sensors: a wrong CC-ICP minimum (seen against a sparse global map: runs
+    // of accepted registrations on 20-60 correspondences dragging the pose ahead along the
+    // motion by 0.2-0.5 m per revolution). Rejected revolutions keep adding to the budget, so
+    // real drift is still corrected, up to max_correction_*. <= 0: no such bound.
+    double odometry_slip_fraction = 1.0;
+    double correction_floor_m = 0.1;    // 2 registration sigmas
+    double odometry_turn_fraction = 0.25;
+    double correction_floor_rad = 0.015;  // 3 registration sigmas
     // false: registrations are computed for nothing, the pose is the prior carried by the
     // first correction (identity) and keyframes come only from delta_max, chained by the
     // prior's motion, never closing a loop: wheel + IMU odometry alone (an ablation).
@@ -195,6 +213,9 @@ class SpcSlam {
     Pose2 last_prior_;
     bool have_prior_ = false;
     double path_m_ = 0.0;
+    // Odometry motion since the last accepted registration (the consistency bound's budget).
+    double path_since_accepted_m_ = 0.0;
+    double turn_since_accepted_rad_ = 0.0;
     bool optimisation_pending_ = false;
     int loop_closures_ = 0;
     int optimisations_ = 0;

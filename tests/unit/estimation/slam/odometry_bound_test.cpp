@@ -1,0 +1,70 @@
+// SPC-SLAM's odometry consistency bound on accepted registrations
+// (SpcSlamParams::odometry_slip_fraction): a stalled rover's spinning wheels
+// are still corrected every revolution, a correction the odometry cannot
+// explain is refused.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "estimation/slam/spc_slam.hpp"
+#include "tests/unit/estimation/slam/slam_test_support.hpp"
+
+namespace forager::estimation::slam {
+namespace {
+
+using testing::MakeForestWorld;
+using testing::SimulateScan;
+
+TEST(SpcSlamOdometryBound, StalledRoverWithSpinningWheelsStaysOnTheTruth) {
+    // Given a rover standing still in a forest while its wheel odometry claims
+    // 0.1 m of forward motion per revolution (1 m/s against an obstacle)
+    const std::vector<Eigen::Vector2d> path = {{40.0, 40.0}, {45.0, 40.0}};
+    const hal::sim::World world = MakeForestWorld(21, 80.0, path, 3.0, 60);
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(7);
+    const Pose2 truth{40.0, 40.0, 0.0};
+    SpcSlam slam;
+    int accepted = 0;
+    double worst_m = 0.0;
+    for (int i = 0; i < 30; ++i) {
+        const Pose2 odometry{40.0 + 0.1 * i, 40.0, 0.0};
+        const SlamStepResult r = slam.Process(
+            SimulateScan(caster, truth, static_cast<std::uint64_t>(i), rng), odometry);
+        accepted += r.registration_accepted;
+        worst_m = std::max(worst_m, Se2Distance(r.pose, truth));
+    }
+    // Then every registration is taken and the pose stays where the rover is.
+    EXPECT_EQ(accepted, 30);
+    EXPECT_LT(worst_m, 0.1);
+}
+
+TEST(SpcSlamOdometryBound, CorrectionTheOdometryCannotExplainIsRefused) {
+    // Given a rover mapped at one place whose scans then come from 0.5 m to its
+    // left while the odometry reports no motion at all
+    const std::vector<Eigen::Vector2d> path = {{40.0, 40.0}, {45.0, 40.0}};
+    const hal::sim::World world = MakeForestWorld(22, 80.0, path, 3.0, 60);
+    const hal::sim::RayCaster caster(world);
+    const Pose2 start{40.0, 40.0, 0.0};
+    const Pose2 moved{40.0, 40.5, 0.0};
+    auto run = [&](double slip_fraction) {
+        std::mt19937 rng(8);
+        SpcSlamParams params;
+        params.odometry_slip_fraction = slip_fraction;
+        SpcSlam slam(params);
+        slam.Process(SimulateScan(caster, start, 0, rng), start);
+        slam.Process(SimulateScan(caster, start, 1, rng), start);
+        return slam.Process(SimulateScan(caster, moved, 2, rng), start);
+    };
+    // When the bound is on, the 0.5 m registration is refused and the pose is the prior;
+    const SlamStepResult bounded = run(1.0);
+    EXPECT_FALSE(bounded.registration_accepted);
+    EXPECT_NEAR(Se2Distance(bounded.pose, start), 0.0, 0.05);
+    // without it (the paper's 2 m bound only) the same scan is registered to where it was taken.
+    const SlamStepResult unbounded = run(0.0);
+    EXPECT_TRUE(unbounded.registration_accepted);
+    EXPECT_LT(Se2Distance(unbounded.pose, moved), 0.05);
+}
+
+}  // namespace
+}  // namespace forager::estimation::slam
