@@ -39,7 +39,11 @@ TEST(DemoRun, EverySampleIsFoundAndTheRoverComesHome) {
     EXPECT_GE(ReportNumber(report, "coverage_pct"), 95.0) << "the cameras passed over the field";
     EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0) << "the rover ends within 1 m of its start";
     EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "SPC-SLAM kept the pose";
-    EXPECT_EQ(ReportText(report, "faults_ever"), "none");
+    // The mission's own stop at the end is the one fault allowed: no sensor
+    // time-out, bus-off or motor fault on the way.
+    const std::string faults = ReportText(report, "faults_ever");
+    EXPECT_TRUE(faults == "none" || faults == "stop requested") << faults;
+    EXPECT_EQ(ReportNumber(report, "deadline_misses"), 0.0);
 }
 
 }  // namespace
