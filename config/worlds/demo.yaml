@@ -1,4 +1,4 @@
-# Demo world: a small (28 m x 28 m) green-grass field, so a whole mission (explore, find the
+# Demo world: a small (26 m x 26 m) green-grass field, so a whole mission (explore, find the
 # three samples, return home) finishes in under three minutes of wall time.
 # Generated from the seed (`forager run --seed N` overrides it); every seed
 # gives a valid world. Frame: x east, y north, z up, origin at the south-west
@@ -8,8 +8,8 @@ seed: 1
 environment: green_grass        # green_grass | sand | patchy_brown_grass (paper Fig. 11)
 
 boundary:                       # governing boundary polygon
-  size_x_m: 28.0
-  size_y_m: 28.0
+  size_x_m: 26.0
+  size_y_m: 26.0
 
 terrain:
   cell_size_m: 0.5

@@ -339,7 +339,10 @@ bool Recorder::RecordCameraFrame(int camera_id, const hal::CameraFrame& frame) {
         return false;
     }
     const auto id = static_cast<std::size_t>(camera_id);
-    if (camera_frames_seen_[id]++ % static_cast<std::uint64_t>(config_.camera_decimation) != 0) {
+    // Camera k keeps frames k, k + n, k + 2n, ... (n = camera_decimation): cameras
+    // that grab in lockstep do not all encode a PNG in the same period.
+    const auto decimation = static_cast<std::uint64_t>(config_.camera_decimation);
+    if (camera_frames_seen_[id]++ % decimation != id % decimation) {
         ++camera_.counters.decimated;
         return false;
     }

@@ -25,7 +25,9 @@
 // the task that feeds it, or all of them once the feeding stopped. Open and
 // Close at start-up / shutdown, while no task records.
 // PNG encoding costs milliseconds per frame: record cameras from a task with
-// the budget for it, or decimate (camera_decimation).
+// the budget for it, or decimate (camera_decimation; camera k keeps the frames
+// whose index is k modulo the decimation, so cameras grabbing in lockstep take
+// turns rather than all encoding in the same period).
 
 #include <atomic>
 #include <cstddef>

@@ -490,6 +490,35 @@ TEST(RecorderReplay, ByteBudgetStopsStreamsWithoutThrowing) {
     EXPECT_FALSE(report.Damaged());
 }
 
+TEST(RecorderReplay, DecimatedCamerasTakeTurns) {
+    // Given three cameras grabbing in lockstep, one frame in 15 of each kept,
+    const fs::path folder = recording_test::ScratchFolder();
+    RecorderConfig config = ConfigFor(folder);
+    config.camera_decimation = 15;
+    Recorder recorder;
+    ASSERT_TRUE(recorder.Open(config).ok());
+    int written = 0;
+    for (std::uint64_t i = 0; i < 30; ++i) {
+        int written_now = 0;
+        for (int camera = 0; camera < 3; ++camera) {
+            if (recorder.RecordCameraFrame(
+                    camera, recording_test::MakeFrame(
+                                hal::PixelFormat::kBayerRG8, 8, 8, i,
+                                TimeFromSeconds(1.0 + 0.066 * static_cast<double>(i)),
+                                static_cast<std::uint32_t>(i)))) {
+                ++written_now;
+            }
+        }
+        // then no two of them encode a PNG in the same period,
+        EXPECT_LE(written_now, 1) << "frame " << i;
+        written += written_now;
+    }
+    // and each still keeps one frame in 15.
+    EXPECT_EQ(written, 6);
+    ASSERT_TRUE(recorder.Close().ok());
+    EXPECT_EQ(Replay(folder).frames.size(), 6u);
+}
+
 TEST(RecorderReplay, CameraDecimationAndBadInputAreCounted) {
     const fs::path folder = recording_test::ScratchFolder();
     RecorderConfig config = ConfigFor(folder);

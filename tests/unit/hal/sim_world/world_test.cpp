@@ -63,7 +63,7 @@ INSTANTIATE_TEST_SUITE_P(AllWorlds, WorldFiles,
 
 TEST(WorldFiles, SizesMatchThePaper) {
     const World demo = GenerateWorld(LoadWorldConfig(WorldFile("demo")));
-    EXPECT_NEAR(demo.boundary().Area(), 28.0 * 28.0, 1.0);  // small: a mission in minutes
+    EXPECT_NEAR(demo.boundary().Area(), 26.0 * 26.0, 1.0);  // small: a mission in minutes
     EXPECT_EQ(demo.samples().size(), 3u);
 
     const World park = GenerateWorld(LoadWorldConfig(WorldFile("waterloo-park")));
