@@ -32,6 +32,9 @@ constexpr double kBackoffSpeed_m_s = 0.3;
 constexpr double kBlockedAhead_m = 0.9;    // where the obstacle is, from the base origin
 constexpr double kBlockedRadius_m = 0.5;   // marked blocked for planning around that point
 constexpr std::size_t kMaxBlockedPlaces = 256;
+constexpr double kTrailStep_m = 0.5;         // driven-trail spacing
+constexpr double kTrailMaxStep_m = 3.0;      // longer trail steps (a map jump) are not trusted
+constexpr double kHomePlanTimeout_s = 5.0;   // no answer from the background: drive straight
 
 Eigen::Isometry2d Iso(const estimation::Pose2& p) {
     Eigen::Isometry2d t = Eigen::Isometry2d::Identity();
@@ -131,7 +134,7 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     rp.planner.pitch_m = sweep_pitch_m_;
     rp.planner.map.robot_radius_m = config.planning.robot_radius_m;
     cspace_config_ = rp.planner.map;
-    control_blocked_places_.reserve(kMaxBlockedPlaces);  // no allocation in the control task
+    driven_trail_.reserve(32768);  // 16 km of trail before the background task reallocates
     if (config.planning.sweep_pitch_m > 0.0) sweep_pitch_m_ = config.planning.sweep_pitch_m;
     rp.planner.pitch_m = sweep_pitch_m_;
     replanner_ = planning::CoverageReplanner(rp);
@@ -424,6 +427,12 @@ void Autonomy::Drive(MonotonicTime now) {
     odom.yaw_rad = control_ekf_.yaw_rad;
     const control::PlanarPose pose = MapPose(odom, control_map_);
     const double speed = commander_.last_twist().linear_m_s;
+    if (control_ekf_valid_ &&
+        (!trail_started_ || (pose.Position() - last_trail_point_).norm() >= kTrailStep_m) &&
+        trail_queue_.TryPush(pose.Position())) {
+        trail_started_ = true;
+        last_trail_point_ = pose.Position();
+    }
 
     // Re-detections for the approach, each with the pose it was seen from.
     ServoObservationAt obs;
@@ -503,7 +512,21 @@ void Autonomy::Drive(MonotonicTime now) {
                 home_planned_ = false;  // planned anew round the stall place
                 break;
             }
-            if (!home_planned_) PlanHome(pose);
+            if (!home_planned_) RequestHomePath(pose, now);
+            if (home_path_pending_) {
+                HomePath reply;
+                const control::PlanarPose home{0.0, 0.0, 0.0};
+                if (home_path_slot_.Read(&reply) && reply.sequence == home_request_sequence_ &&
+                    reply.path && reply.path->size() >= 2) {
+                    home_path_pending_ = false;
+                    go_home_.SetPath(*reply.path, home);
+                } else if (now - home_request_time_ >= FromSeconds(kHomePlanTimeout_s)) {
+                    home_path_pending_ = false;
+                    go_home_.SetPath({pose.Position(), control::Point(0.0, 0.0)}, home);
+                } else {
+                    break;  // stopped until the way home is planned
+                }
+            }
             const control::DriveToPoseOutput out = go_home_.Update(pose, speed);
             twist = out.twist;
             status.home_reached = out.state == control::DriveToPoseState::kArrived ||
@@ -527,9 +550,6 @@ void Autonomy::Drive(MonotonicTime now) {
             pose.Position() + kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad),
                                                                 std::sin(pose.yaw_rad));
         blocked_queue_.TryPush(blocked);
-        if (control_blocked_places_.size() < kMaxBlockedPlaces) {
-            control_blocked_places_.push_back(blocked);
-        }
         backoff_until_ = now + FromSeconds(kBackoffTime_s);
         stall_anchor_time_ = now;
         ++stalls_;
@@ -721,18 +741,39 @@ void Append(std::vector<Eigen::Vector2d>* path, const std::vector<planning::Poin
 
 }  // namespace
 
-void Autonomy::PlanHome(const control::PlanarPose& pose) {
+void Autonomy::RequestHomePath(const control::PlanarPose& pose, MonotonicTime now) {
     home_planned_ = true;
-    const control::PlanarPose home{0.0, 0.0, 0.0};
-    bool planned = false;
-    if (control_drivability_) {
-        planning::OccupancyGrid grid = PlanningGrid(*control_drivability_);
-        MarkBlocked(control_blocked_places_, &grid);
+    home_path_pending_ = true;
+    home_request_time_ = now;
+    home_request_slot_.Write(HomeRequest{++home_request_sequence_, pose.Position()});
+}
+
+void Autonomy::PlanHomeIfAsked() {
+    HomeRequest request;
+    if (!home_request_slot_.Read(&request)) return;
+    const Eigen::Vector2d home = Eigen::Vector2d::Zero();
+    std::vector<Eigen::Vector2d> path;
+    if (latest_raster_) {
+        planning::OccupancyGrid grid = PlanningGrid(*latest_raster_);
+        MarkBlocked(blocked_places_, &grid);
         // In the configuration space: a path on the bare grid grazes
-        // obstacles the rover's body cannot pass.
-        planned = go_home_.Plan(planning::ConfigurationSpace(grid, cspace_config_), pose, home);
+        // obstacles the rover's body cannot pass. The driven trail is open,
+        // so the gaps the rover came through stay open.
+        planning::OccupancyGrid cspace = planning::ConfigurationSpace(grid, cspace_config_);
+        planning::OpenDrivenTrail(driven_trail_, kTrailMaxStep_m, &cspace);
+        if (auto route = planning::GridAStar(cspace, request.from_m, home)) path = *route;
     }
-    if (!planned) go_home_.SetPath({pose.Position(), control::Point(0.0, 0.0)}, home);
+    if (path.size() < 2) {
+        log_->Log(hal::LogLevel::kWarning, "planning",
+                  "no planned way home from (%.1f, %.1f): driving straight", request.from_m.x(),
+                  request.from_m.y());
+        path = {request.from_m, home};
+    } else {
+        log_->Log(hal::LogLevel::kInfo, "planning", "way home: %zu waypoints, %.0f m",
+                  path.size(), Length(path));
+    }
+    home_path_slot_.Write(
+        HomePath{request.sequence, std::make_shared<const std::vector<Eigen::Vector2d>>(path)});
 }
 
 void Autonomy::MarkBlocked(const std::vector<Eigen::Vector2d>& places,
@@ -779,6 +820,13 @@ void Autonomy::Replanning(MonotonicTime now) {
     std::shared_ptr<const estimation::slam::DrivabilityImage> raster;
     if (drivability_slot_.Read(&raster)) latest_raster_ = raster;
     drive_status_bg_slot_.Read(&background_drive_);
+    Eigen::Vector2d point;
+    while (trail_queue_.TryPop(&point)) driven_trail_.push_back(point);
+    while (blocked_queue_.TryPop(&point)) {
+        if (blocked_places_.size() < kMaxBlockedPlaces) blocked_places_.push_back(point);
+        replan_now_ = true;
+    }
+    PlanHomeIfAsked();
 
     if (!options_.scripted_path.empty()) {
         if (path_revision_ == 0) {
@@ -805,11 +853,6 @@ void Autonomy::Replanning(MonotonicTime now) {
         replanner_.CompleteCurrentSector();
         sector_end_m_.erase(sector_end_m_.begin());
     }
-    Eigen::Vector2d blocked;
-    while (blocked_queue_.TryPop(&blocked)) {
-        if (blocked_places_.size() < kMaxBlockedPlaces) blocked_places_.push_back(blocked);
-        replan_now_ = true;
-    }
     const bool progress_known = background_drive_.coverage_path_revision == path_revision_;
     if (planned_once_ && replanner_.Done() && !replan_now_) {
         coverage_done_slot_.Write(true);
@@ -827,7 +870,8 @@ void Autonomy::Replanning(MonotonicTime now) {
 
     const planning::OccupancyGrid grid = PlanningGridWithBoundary(*latest_raster_);
     const planning::Point position = background_drive_.pose.Position();
-    replanner_.Update(grid, boundary_ring_, position);
+    replanner_.Update(grid, boundary_ring_, position, Eigen::Isometry2d::Identity(),
+                      driven_trail_);
     planned_raster_ = latest_raster_;
     last_plan_ = now;
     ++replans_;
@@ -866,8 +910,10 @@ void Autonomy::Replanning(MonotonicTime now) {
     order.done = path.empty();
     path_slot_.Write(order);
     log_->Log(hal::LogLevel::kInfo, "planning",
-              "plan %" PRIu64 ": %zu sectors, %.0f m of path, pitch %.2f m", path_revision_,
-              plan.size() - replanner_.current(), Length(path), sweep_pitch_m_);
+              "plan %" PRIu64 ": %zu sectors, %.0f m of path, pitch %.2f m, %d regions "
+              "(%.0f m2) out of reach",
+              path_revision_, plan.size() - replanner_.current(), Length(path), sweep_pitch_m_,
+              replanner_.stats().unreachable_regions, replanner_.stats().unreachable_area_m2);
     if (path.empty()) coverage_done_slot_.Write(true);
 }
 

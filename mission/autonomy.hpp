@@ -147,6 +147,14 @@ class Autonomy final : public RoverListener {
         std::uint64_t revision = 0;
         bool done = false;  // nothing left to cover
     };
+    struct HomeRequest {
+        std::uint64_t sequence = 0;
+        Eigen::Vector2d from_m = Eigen::Vector2d::Zero();  // map frame
+    };
+    struct HomePath {
+        std::uint64_t sequence = 0;  // of the request it answers
+        std::shared_ptr<const std::vector<Eigen::Vector2d>> path;
+    };
     // From the mission group: what the drive does.
     struct DriveOrder {
         DriveMode mode = DriveMode::kStop;
@@ -197,7 +205,8 @@ class Autonomy final : public RoverListener {
                             planning::OccupancyGrid* grid);
     // The way home from `pose`: A* in the configuration space of the latest
     // map with the stall places blocked (control group).
-    void PlanHome(const control::PlanarPose& pose);
+    void RequestHomePath(const control::PlanarPose& pose, MonotonicTime now);
+    void PlanHomeIfAsked();
     planning::OccupancyGrid PlanningGridWithBoundary(
         const estimation::slam::DrivabilityImage& raster) const;
 
@@ -274,7 +283,19 @@ class Autonomy final : public RoverListener {
     MonotonicTime stall_anchor_time_{};
     MonotonicTime backoff_until_{};
     hal::SpscQueue<Eigen::Vector2d, 8> blocked_queue_;  // control -> background
-    std::vector<Eigen::Vector2d> control_blocked_places_;  // the control group's copy
+    // The way home is planned by the background group (a configuration space
+    // of the whole map costs more than the control period): the control group
+    // asks, stops, and drives the answer.
+    hal::LatestValue<HomeRequest> home_request_slot_;  // control -> background
+    hal::LatestValue<HomePath> home_path_slot_;        // background -> control
+    std::uint64_t home_request_sequence_ = 0;
+    bool home_path_pending_ = false;
+    MonotonicTime home_request_time_{};
+    // Where the rover's centre has been (map frame), one point per
+    // kTrailStep_m: drivable for planning whatever the map shows.
+    hal::SpscQueue<Eigen::Vector2d, 256> trail_queue_;  // control -> background
+    Eigen::Vector2d last_trail_point_ = Eigen::Vector2d::Zero();
+    bool trail_started_ = false;
     // Adaptive cruise (mission.adaptive_cruise): coverage speed from the
     // remaining path and the time budget.
     bool adaptive_cruise_ = false;
@@ -283,7 +304,7 @@ class Autonomy final : public RoverListener {
     double return_margin_s_ = 120.0;
     bool control_started_ = false;
     MonotonicTime control_start_{};
-    planning::MapPolygonsConfig cspace_config_;  // robot radius for the way home
+    planning::MapPolygonsConfig cspace_config_;  // robot radius for the way home (immutable)
 
     // mission group
     MissionStateMachine state_machine_;
@@ -321,6 +342,7 @@ class Autonomy final : public RoverListener {
     MapState background_map_;
     std::vector<std::vector<Eigen::Vector2d>> last_sectors_;
     std::vector<Eigen::Vector2d> blocked_places_;  // map frame, from stalls
+    std::vector<Eigen::Vector2d> driven_trail_;    // map frame, from trail_queue_
     bool replan_now_ = false;                     // a stall: replan at once, current sector too
     std::uint64_t replans_ = 0;
     std::optional<planning::Ring> boundary_ring_;

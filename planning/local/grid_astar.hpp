@@ -5,7 +5,7 @@
 // cell resolution) segments.
 //
 // The grid is used as given: pass the configuration space (ConfigurationSpace()) so that the
-// robot's radius is accounted for. Pure; O(cells log cells) in the worst case.
+// robot's radius is accounted for. Pure; O(cells log cells) in the worst case, a window round the ends first.
 
 #include <optional>
 #include <vector>
@@ -17,12 +17,21 @@ namespace forager::planning {
 struct GridAStarConfig {
     // A start or goal on a blocked cell is moved to the nearest drivable cell within this.
     double snap_radius_m = 2.0;
+    // The search first runs in a window round both ends, grown by the larger of these (the
+    // whole grid only when the window holds no route): a short route on a 300 m map costs what
+    // its neighbourhood costs. 0 searches the whole grid at once.
+    double window_margin_m = 10.0;
+    double window_margin_fraction = 0.5;  // of the straight-line distance
 };
 
 // Waypoints from `from` to `to` (both included, the ends snapped when blocked), or nullopt when
 // no drivable connection exists.
 std::optional<std::vector<Point>> GridAStar(const OccupancyGrid& free_space, const Point& from,
                                             const Point& to, const GridAStarConfig& config = {});
+
+// The drivable cell centre nearest to `p` within radius_m (p's own cell when drivable).
+std::optional<Point> NearestDrivable(const OccupancyGrid& free_space, const Point& p,
+                                     double radius_m);
 
 // True when every cell the segment passes through is drivable.
 bool SegmentDrivable(const OccupancyGrid& free_space, const Point& a, const Point& b);

@@ -42,10 +42,21 @@ class Polyline {
     std::vector<double> cumulative_m_;
 };
 
+// The component label at p (snapped to the nearest drivable cell), 0 when none is near.
+int ComponentAt(const OccupancyGrid& g, const cv::Mat& components, const Point& p,
+                double snap_radius_m) {
+    const auto cell = NearestDrivable(g, p, snap_radius_m);
+    if (!cell) return 0;
+    const Point q = (*cell - g.origin_m) / g.resolution_m;
+    return components.at<int>(static_cast<int>(std::floor(q.y())),
+                              static_cast<int>(std::floor(q.x())));
+}
+
 }  // namespace
 
 std::vector<Point> DetourObstacles(const OccupancyGrid& free_space, const std::vector<Point>& path,
-                                   const PathRepairConfig& config, PathRepairStats* stats) {
+                                   const PathRepairConfig& config, PathRepairStats* stats,
+                                   const cv::Mat* components) {
     PathRepairStats local;
     PathRepairStats& counts = stats != nullptr ? *stats : local;
     if (path.size() < 2 || free_space.free.empty() || !(free_space.resolution_m > 0.0)) {
@@ -83,13 +94,26 @@ std::vector<Point> DetourObstacles(const OccupancyGrid& free_space, const std::v
         }
         if (blocked_s < 0.0) break;
 
+        const double entry_s = std::max(cursor, blocked_s - step);
+        // With the components known, a rejoin must be reachable from the entry.
+        const int entry_component =
+            components != nullptr ? ComponentAt(free_space, *components, line.PointAt(entry_s),
+                                                config.astar.snap_radius_m)
+                                  : 0;
+        const auto reachable = [&](const Point& p) {
+            if (components == nullptr) return true;
+            const Point q = (p - free_space.origin_m) / free_space.resolution_m;
+            return entry_component != 0 &&
+                   components->at<int>(static_cast<int>(std::floor(q.y())),
+                                       static_cast<int>(std::floor(q.x()))) == entry_component;
+        };
         // Rejoin where the path stays drivable for rejoin_clear_m (or reaches its end drivable);
         // a path that never becomes drivable again ends the detour at its end (A* snaps it).
         double rejoin_s = length;
         double clear_from = -1.0;
         for (double t = blocked_s + step;; t += step) {
             const double s = std::min(t, length);
-            if (Drivable(free_space, line.PointAt(s))) {
+            if (Drivable(free_space, line.PointAt(s)) && reachable(line.PointAt(s))) {
                 if (clear_from < 0.0) clear_from = s;
                 if (s - clear_from >= config.rejoin_clear_m || s >= length) {
                     rejoin_s = clear_from;
@@ -101,10 +125,15 @@ std::vector<Point> DetourObstacles(const OccupancyGrid& free_space, const std::v
             if (s >= length) break;
         }
 
-        const double entry_s = std::max(cursor, blocked_s - step);
         copy_between(cursor, entry_s);
-        const auto route =
-            GridAStar(free_space, line.PointAt(entry_s), line.PointAt(rejoin_s), config.astar);
+        const bool connected =
+            components == nullptr ||
+            (entry_component != 0 &&
+             ComponentAt(free_space, *components, line.PointAt(rejoin_s),
+                         config.astar.snap_radius_m) == entry_component);
+        const auto route = connected ? GridAStar(free_space, line.PointAt(entry_s),
+                                                 line.PointAt(rejoin_s), config.astar)
+                                     : std::nullopt;
         if (route && !route->empty()) {
             for (const Point& p : *route) append(p);
             // The route ends on the rejoin point unless A* had to snap it off an obstacle.

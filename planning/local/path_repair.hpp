@@ -30,8 +30,12 @@ struct PathRepairStats {
 
 // `path` with every blocked stretch replaced by a detour. The waypoints outside blocked
 // stretches are kept, in order; a path that is drivable throughout comes back unchanged.
+// `components`, when given, labels free_space's 4-connected components (cv::connectedComponents,
+// CV_32S): a detour then rejoins only where its entry's component reaches, and no A* runs
+// between components (a failing A* floods the whole component it starts in).
 std::vector<Point> DetourObstacles(const OccupancyGrid& free_space, const std::vector<Point>& path,
                                    const PathRepairConfig& config = {},
-                                   PathRepairStats* stats = nullptr);
+                                   PathRepairStats* stats = nullptr,
+                                   const cv::Mat* components = nullptr);
 
 }  // namespace forager::planning

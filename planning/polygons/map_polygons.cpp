@@ -261,6 +261,23 @@ OccupancyGrid ConfigurationSpace(const OccupancyGrid& grid, const MapPolygonsCon
     return out;
 }
 
+void OpenDrivenTrail(const std::vector<Point>& trail, double max_step_m, OccupancyGrid* cspace) {
+    if (cspace->free.empty() || !(cspace->resolution_m > 0.0)) return;
+    const auto to_cell = [&](const Point& p) {
+        const Point q = (p - cspace->origin_m) / cspace->resolution_m;
+        return cv::Point(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())));
+    };
+    const cv::Size size = cspace->free.size();
+    for (std::size_t i = 0; i + 1 < trail.size(); ++i) {
+        if ((trail[i + 1] - trail[i]).norm() > max_step_m) continue;
+        cv::Point a = to_cell(trail[i]), b = to_cell(trail[i + 1]);
+        if (!cv::clipLine(size, a, b)) continue;
+        // 4-connected: GridAStar takes no diagonal step past two blocked cells.
+        cv::LineIterator it(cspace->free, a, b, 4);
+        for (int k = 0; k < it.count; ++k, ++it) *(*it) = 255;
+    }
+}
+
 std::vector<PolygonWithHoles> FreeSpacePolygons(const OccupancyGrid& grid,
                                                 const MapPolygonsConfig& config,
                                                 const std::optional<Ring>& boundary) {

@@ -67,6 +67,13 @@ std::vector<PolygonWithHoles> FreeSpacePolygons(const OccupancyGrid& grid,
 OccupancyGrid ConfigurationSpace(const OccupancyGrid& grid, const MapPolygonsConfig& config,
                                  const std::optional<Ring>& boundary = std::nullopt);
 
+// Opens the cells the robot's centre has crossed along `trail` (waypoints in the grid's frame)
+// in a configuration space: where the robot has been it can drive, whatever the map and the
+// inflation say. Inflating single-cell obstacle detections by the robot radius closes gaps the
+// robot drove through, and a pocket it stands in then looks sealed off. Steps longer than
+// max_step_m (a jump of the map under the trail) are left out.
+void OpenDrivenTrail(const std::vector<Point>& trail, double max_step_m, OccupancyGrid* cspace);
+
 // The same pipeline for a map given as polygons (a surveyed field boundary and obstacle
 // outlines, metres): rasterised at resolution_m, then as above.
 std::vector<PolygonWithHoles> FreeSpacePolygons(const PolygonWithHoles& map, double resolution_m,

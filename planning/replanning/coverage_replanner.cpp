@@ -32,9 +32,11 @@ void Append(std::vector<Point>& path, const Point& p) {
 CoverageReplanner::CoverageReplanner(ReplannerConfig config) : config_(std::move(config)) {}
 
 void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Ring>& boundary,
-                               const Point& pose, const Eigen::Isometry2d& map_correction) {
+                               const Point& pose, const Eigen::Isometry2d& map_correction,
+                               const std::vector<Point>& driven_trail) {
     ++stats_.replans;
     stats_.unreachable_regions = 0;
+    stats_.unreachable_area_m2 = 0.0;
     // Memory against a moved map.
     const double shift_m = map_correction.translation().norm();
     const double turn_rad = std::abs(Eigen::Rotation2Dd(map_correction.rotation()).angle());
@@ -64,6 +66,25 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
     map_config.simplify_tolerance_m = std::max(map_config.simplify_tolerance_m,
                                                config_.planner.simplify_per_pitch * pitch);
     const OccupancyGrid cspace = ConfigurationSpace(map, map_config, boundary);
+    // Transits and detours run in the configuration space with the driven trail opened; the
+    // regions to cover are traced without it (a one-cell corridor is nothing to sweep).
+    OccupancyGrid transit_space = cspace;
+    if (driven_trail.size() >= 2) {
+        transit_space.free = cspace.free.clone();
+        OpenDrivenTrail(driven_trail, config_.trail_max_step_m, &transit_space);
+    }
+    // Which region the robot can reach at all: one labelling (4-connected: GridAStar steps
+    // diagonally only past two drivable cells) instead of an A* that searches
+    // a whole component before it fails.
+    cv::Mat component;
+    cv::connectedComponents(transit_space.free, component, 4, CV_32S);
+    const auto component_at = [&](const Point& p) {
+        const auto cell = NearestDrivable(transit_space, p, config_.repair.astar.snap_radius_m);
+        if (!cell) return 0;
+        const Point q = (*cell - transit_space.origin_m) / transit_space.resolution_m;
+        return component.at<int>(static_cast<int>(std::floor(q.y())),
+                                 static_cast<int>(std::floor(q.x())));
+    };
 
     // Block out the swept sectors and the one in progress, shrunk so rounding never blocks
     // free space that was not swept.
@@ -131,9 +152,14 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
             for (const Point& v : region.outer) {
                 if ((v - at).norm() < (entry - at).norm()) entry = v;
             }
-            const auto route = GridAStar(cspace, at, entry);
+            const int from_component = component_at(at);
+
+            const auto route = from_component != 0 && component_at(entry) == from_component
+                                   ? GridAStar(transit_space, at, entry, config_.repair.astar)
+                                   : std::nullopt;
             if (!route) {
                 ++stats_.unreachable_regions;
+                stats_.unreachable_area_m2 += Area(region);
                 continue;
             }
             transit = *route;
@@ -160,15 +186,17 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
     if (config_.detour_obstacles) {
         PathRepairStats repair;
         for (std::size_t k = keep ? 1 : 0; k < next.size(); ++k) {
-            next[k].transit = DetourObstacles(cspace, next[k].transit, config_.repair, &repair);
-            next[k].sweep = DetourObstacles(cspace, next[k].sweep, config_.repair, &repair);
+            next[k].transit =
+                DetourObstacles(transit_space, next[k].transit, config_.repair, &repair, &component);
+            next[k].sweep =
+                DetourObstacles(transit_space, next[k].sweep, config_.repair, &repair, &component);
         }
         stats_.detours += repair.detours;
         stats_.unrepaired += repair.unrepaired;
     }
     plan_ = std::move(next);
     current_ = 0;
-    cspace_ = cspace;
+    cspace_ = transit_space;
 }
 
 void CoverageReplanner::CompleteCurrentSector() {

@@ -38,6 +38,7 @@ struct ReplannerConfig {
     // into inflated obstacles, and obstacles marked after a stall must be driven around.
     bool detour_obstacles = true;
     PathRepairConfig repair;
+    double trail_max_step_m = 3.0;  // longer steps of the driven trail (a map jump) are not opened
 };
 
 // One unit of execution: reach the sector (transit), then sweep it.
@@ -51,6 +52,7 @@ struct ReplanStats {
     int replans = 0;
     int memory_resets = 0;        // map shifts beyond tolerance
     int unreachable_regions = 0;  // free regions with no drivable connection, last update
+    double unreachable_area_m2 = 0.0;  // their area, left out of the plan
     int detours = 0;              // blocked stretches of planned paths driven around, in total
     int unrepaired = 0;           // blocked stretches with no way round, in total
     double visited_area_m2 = 0.0;
@@ -62,9 +64,12 @@ class CoverageReplanner {
 
     // Plans (first call) or re-plans after a map update. `pose` is the robot's position, used
     // when no sector is in progress. `map_correction` maps the previous map frame into this
-    // map's frame (identity when the map did not move).
+    // map's frame (identity when the map did not move). `driven_trail` is where the robot's
+    // centre has been (this map's frame): drivable for transits wherever the map does not show
+    // an obstacle, so gaps the robot drove through stay open when inflation closes them.
     void Update(const OccupancyGrid& map, const std::optional<Ring>& boundary, const Point& pose,
-                const Eigen::Isometry2d& map_correction = Eigen::Isometry2d::Identity());
+                const Eigen::Isometry2d& map_correction = Eigen::Isometry2d::Identity(),
+                const std::vector<Point>& driven_trail = {});
 
     // The robot finished sweeping the current sector: it joins the memory.
     void CompleteCurrentSector();
@@ -81,7 +86,8 @@ class CoverageReplanner {
     const std::vector<std::vector<Point>>& swept_paths() const { return swept_paths_; }
     const ReplanStats& stats() const { return stats_; }
     const ReplannerConfig& config() const { return config_; }
-    // The robot centre's free configuration space of the last update (empty before the first).
+    // The robot centre's free configuration space of the last update, driven trail opened
+    // (empty before the first).
     const OccupancyGrid& configuration_space() const { return cspace_; }
 
   private:

@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "planning/local/grid_astar.hpp"
+
 namespace forager::planning {
 namespace {
 
@@ -265,6 +267,29 @@ TEST(MapPolygons, RealMapsTraceIntoValidPolygons) {
         EXPECT_TRUE(AllValidAndOriented(polygons));
         EXPECT_GT(Area(polygons[0]), 100.0);
     }
+}
+
+TEST(MapPolygons, DrivenTrailOpensTheCellsCrossedExceptAcrossAJump) {
+    OccupancyGrid cspace;
+    cspace.resolution_m = 0.5;
+    cspace.free = cv::Mat::zeros(40, 40, CV_8UC1);  // all blocked
+    const auto open_at = [&](double x, double y) {
+        return cspace.free.at<std::uint8_t>(static_cast<int>(y / 0.5), static_cast<int>(x / 0.5)) !=
+               0;
+    };
+    // 1 m steps, then a 6 m jump (the map moved under the trail), then one more step
+    OpenDrivenTrail({{1, 1}, {2, 1}, {3, 2}, {9, 8}, {10, 8}}, 3.0, &cspace);
+    EXPECT_TRUE(open_at(1.2, 1.2));
+    EXPECT_TRUE(open_at(2.6, 1.6));
+    EXPECT_TRUE(open_at(9.6, 8.2));
+    EXPECT_FALSE(open_at(6.0, 5.0));  // on the jump
+    // 4-connected, so a grid search can follow it
+    const auto route = GridAStar(cspace, {1.2, 1.2}, {3.2, 2.2});
+    EXPECT_TRUE(route.has_value());
+    // A trail off the grid is clipped, not written out of bounds
+    OpenDrivenTrail({{-5, 15.2}, {30, 15.2}}, 100.0, &cspace);
+    EXPECT_TRUE(open_at(0.1, 15.2));
+    EXPECT_TRUE(open_at(19.9, 15.2));
 }
 
 }  // namespace

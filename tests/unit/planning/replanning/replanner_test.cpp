@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 
 #include "planning/coverage/coverage_check.hpp"
@@ -167,6 +169,38 @@ TEST(Replanner, LargeMapShiftDropsTheMemoryAndReCovers) {
     // ...and alone covers the whole field.
     const OccupancyGrid cspace = ConfigurationSpace(moved, Config().planner.map);
     EXPECT_GE(CheckCoverage(cspace, r.RemainingWaypoints(), 0.5 * kPitch).covered_fraction, 0.995);
+}
+
+TEST(Replanner, AGapTheRobotDroveThroughStaysOpenWhereInflationClosesIt) {
+    // Given small obstacle detections in a line across the field, 0.6 m apart: each grown by
+    // the robot radius, they seal the 10 m strip the robot starts in from the rest
+    OccupancyGrid map = Field(false);
+    for (double y = 0.5; y < 40.0; y += 0.6) {
+        cv::rectangle(map.free, cv::Rect(100, static_cast<int>(y * 10.0) - 1, 3, 3), cv::Scalar(0),
+                      cv::FILLED);
+    }
+    CoverageReplanner sealed(Config());
+    sealed.Update(map, std::nullopt, {2, 20});
+    EXPECT_GE(sealed.stats().unreachable_regions, 1);
+    EXPECT_GT(sealed.stats().unreachable_area_m2, 1500.0);  // the rest of the field, counted
+    // When the robot's trail shows it drove through between two of them
+    const std::vector<Point> trail{{2, 20}, {4, 20}, {6, 20}, {8, 20}, {10, 20}, {12, 20}};
+    CoverageReplanner r(Config());
+    r.Update(map, std::nullopt, {2, 20}, Eigen::Isometry2d::Identity(), trail);
+    // Then the rest of the field is planned, reached through that gap
+    EXPECT_EQ(r.stats().unreachable_regions, 0);
+    EXPECT_DOUBLE_EQ(r.stats().unreachable_area_m2, 0.0);
+    const auto waypoints = r.RemainingWaypoints();
+    EXPECT_TRUE(std::any_of(waypoints.begin(), waypoints.end(),
+                            [](const Point& p) { return p.x() > 50.0; }));
+    for (std::size_t i = 1; i < waypoints.size(); ++i) {
+        const Point& a = waypoints[i - 1];
+        const Point& b = waypoints[i];
+        if ((a.x() < 9.5) != (b.x() < 9.5)) {  // crossing the line of detections
+            EXPECT_TRUE(SegmentDrivable(r.configuration_space(), a, b))
+                << "(" << a.x() << "," << a.y() << ") -> (" << b.x() << "," << b.y() << ")";
+        }
+    }
 }
 
 }  // namespace
