@@ -27,6 +27,7 @@ constexpr double kHomeTolerance_m = 1.0;
 constexpr double kStallSpeed_m_s = 0.2;
 constexpr double kStallTime_s = 4.0;
 constexpr double kStallDistance_m = 0.3;
+constexpr double kStallProgressFraction = 0.25;  // of the commanded distance, per window
 constexpr double kBackoffTime_s = 2.5;
 constexpr double kBackoffSpeed_m_s = 0.3;
 constexpr double kBlockedAhead_m = 0.9;    // where the obstacle is, from the base origin
@@ -542,16 +543,29 @@ void Autonomy::Drive(MonotonicTime now) {
     const bool watched = drive_order_.mode == DriveMode::kFollowCoverage ||
                          drive_order_.mode == DriveMode::kGoHome;
     const bool driving = watched && now >= backoff_until_ && std::abs(speed) >= kStallSpeed_m_s;
-    if (!driving || (pose.Position() - stall_anchor_m).norm() > kStallDistance_m) {
+    // Judged per window of kStallTime_s: the net move against what the wheels
+    // were told to drive. An anchor reset on every 0.3 m excursion never fired
+    // on nsrrc while the rover stood stuck for 520 s at 2 m/s, because the map
+    // pose sawtoothed (odometry ahead, SLAM pulling back) by more than that.
+    stall_commanded_m_ += driving ? std::abs(speed) * kControlPeriod_s : 0.0;
+    bool stalled = false;
+    if (!driving) {
         stall_anchor_m = pose.Position();
         stall_anchor_time_ = now;
+        stall_commanded_m_ = 0.0;
     } else if (now - stall_anchor_time_ >= FromSeconds(kStallTime_s)) {
+        const double moved_m = (pose.Position() - stall_anchor_m).norm();
+        stalled = moved_m < std::max(kStallDistance_m, kStallProgressFraction * stall_commanded_m_);
+        stall_anchor_m = pose.Position();
+        stall_anchor_time_ = now;
+        stall_commanded_m_ = 0.0;
+    }
+    if (stalled) {
         const Eigen::Vector2d blocked =
             pose.Position() + kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad),
                                                                 std::sin(pose.yaw_rad));
         blocked_queue_.TryPush(blocked);
         backoff_until_ = now + FromSeconds(kBackoffTime_s);
-        stall_anchor_time_ = now;
         ++stalls_;
         log_->Log(hal::LogLevel::kWarning, "drive",
                   "stalled at (%.1f, %.1f) m: backing off, (%.1f, %.1f) m marked blocked",

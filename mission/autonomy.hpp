@@ -281,6 +281,7 @@ class Autonomy final : public RoverListener {
     // blocked, the rover backs off, and the coverage path is replanned.
     Eigen::Vector2d stall_anchor_m = Eigen::Vector2d::Zero();
     MonotonicTime stall_anchor_time_{};
+    double stall_commanded_m_ = 0.0;  // |commanded speed| integrated since the anchor
     MonotonicTime backoff_until_{};
     hal::SpscQueue<Eigen::Vector2d, 8> blocked_queue_;  // control -> background
     // The way home is planned by the background group (a configuration space

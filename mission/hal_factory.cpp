@@ -40,6 +40,8 @@ std::unique_ptr<Backend> MakeLinuxBackend(const RoverConfig& config,
 }
 
 std::string WorldFilePath(const std::string& name) {
+    // A path names its file itself (test worlds live beside their tests).
+    if (name.find('/') != std::string::npos) return name;
     const std::string file = name + ".yaml";
     for (const std::string& dir :
          {std::string("config/worlds/"), std::string(FORAGER_SOURCE_DIR "/config/worlds/"),

@@ -134,7 +134,7 @@ std::string RunHelp() {
            "  --set KEY=VALUE       override one configuration value (repeatable)\n"
            "  --duration-s S        stop after S seconds of schedule time (sim default:\n"
            "                        mission.sim_duration_s; linux default: until SIGINT)\n"
-           "  --world NAME          sim world (config/worlds/NAME.yaml)\n"
+           "  --world NAME          sim world (config/worlds/NAME.yaml, or a path with a /)\n"
            "  --seed N              sim seed, overrides the world file's\n"
            "  --out DIR             run folder (default: mission.run_dir)\n"
            "  --log-level LEVEL     debug|info|warning|error|off\n"

@@ -30,7 +30,7 @@ constexpr const char* kUsage =
     "  --config FILE      the rover's configuration (default: config/rover.yaml): its\n"
     "                     lidar ports, IMU baud rate, CAN interface, vehicle and mounts\n"
     "  --set KEY=VALUE    override one configuration value (repeatable)\n"
-    "  --world NAME       sim world (config/worlds/NAME.yaml; default sim.world)\n"
+    "  --world NAME       sim world (config/worlds/NAME.yaml or a path with a /; default sim.world)\n"
     "  --seed N           sim seed (default sim.seed)\n"
     "  --duration-s S     stop after S seconds (default: until SIGINT or SIGTERM)\n"
     "  --lidar-host IPV4  where the rover listens (default 127.0.0.1)\n"

@@ -47,4 +47,28 @@ TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
     EXPECT_EQ(ReadWholeFile(dir / "drivability.pgm").rfind("P5", 0), 0u);
 }
 
+// Rocks just under the lidar's obstacle threshold stop the rover where the map
+// says it can drive. Before the stall watch judged progress against the
+// commanded distance, the spinning wheels pushed the map pose back and forth by
+// more than the old 0.3 m anchor and the rover stood at the first rock for
+// 77 s: 65 % coverage, home missed by 4.7 m.
+TEST(MissionRun, RoverStoppedByARockTheMapCannotSeeBacksOffAndDrivesRoundIt) {
+    const auto dir = std::filesystem::temp_directory_path() / "forager-mission-low-rocks";
+    std::filesystem::remove_all(dir);
+    const Result r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
+                                "/config/rover.yaml --hal sim --world " + FORAGER_SOURCE_DIR +
+                                "/tests/integration/mission/mission_run/low_rocks.yaml "
+                                "--no-cameras --quiet --out " + dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string report = ReadWholeFile(dir / "report.json");
+    ASSERT_FALSE(report.empty()) << r.output;
+
+    EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
+    EXPECT_GE(ReportNumber(report, "stalls"), 1.0) << "the rover ran into a rock";
+    EXPECT_GE(ReportNumber(report, "coverage_pct"), 90.0) << "and drove on round it";
+    EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0);
+    EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "spinning wheels did not drag the pose";
+    EXPECT_LT(ReportNumber(report, "mission_s"), 150.0);
+}
+
 }  // namespace
