@@ -41,8 +41,15 @@ struct LocalizationParams {
     double ignore_fraction = 0.3;   // saliency under 0.3 * S_max is never an object (3.3.2)
     int min_saliency_max = 8;       // S_max under this (a flat map, 0..255): no candidates
     int a_low_px = 5;               // A_low: minimum blob area (3.3.2)
-    double b_x_max_fraction = 0.12;  // B_Xmax: widest box, fraction of the image width
-    double b_y_max_fraction = 0.30;  // B_Ymax: tallest box, fraction of the image height
+    // B_Xmax, B_Ymax: the widest and tallest box, fractions of the image width
+    // and height. The paper's 12 % x 30 % suit its cameras; ours look down
+    // from 0.9 m at 0.6 rad and see the ground from 0.6 m ahead (1.08 m
+    // slant), where the 0.2 m tube spans 111 px, 17 % of the width, and the
+    // paper's limit dropped every sample nearer than about 1.6 m. 20 % x 40 %
+    // raised the held-out cascade's precision and recall together
+    // (bench-perception.json: 0.924 / 0.696 -> 0.939 / 0.716).
+    double b_x_max_fraction = 0.20;
+    double b_y_max_fraction = 0.40;
     int nms_radius_px = 6;          // fragments closer than this to a stronger blob join it
     int max_candidates = 12;        // strongest (by peak saliency) kept per frame
     // Step 4's edge refinement. Off by default, a deviation from the paper:

@@ -89,10 +89,10 @@ TEST(Localization, GivenTooSmallOrTooLargeBlobsWhenLocalizedThenTheyAreDropped) 
     s.saliency.at<std::uint8_t>(50, 51) = 255;
     s.saliency.at<std::uint8_t>(51, 50) = 255;
     s.saliency.at<std::uint8_t>(51, 51) = 255;
-    // Wider than 12 % of 640 px.
-    cv::rectangle(s.saliency, cv::Rect(200, 300, 90, 20), cv::Scalar(255), cv::FILLED);
-    // Taller than 30 % of 480 px.
-    cv::rectangle(s.saliency, cv::Rect(500, 50, 10, 160), cv::Scalar(255), cv::FILLED);
+    // Wider than B_Xmax = 20 % of 640 px.
+    cv::rectangle(s.saliency, cv::Rect(200, 300, 140, 20), cv::Scalar(255), cv::FILLED);
+    // Taller than B_Ymax = 40 % of 480 px.
+    cv::rectangle(s.saliency, cv::Rect(500, 20, 10, 210), cv::Scalar(255), cv::FILLED);
     Localizer localizer;
     std::vector<BlobCandidate> c;
     localizer.Localize(s.bgr, s.saliency, &c);
@@ -102,6 +102,13 @@ TEST(Localization, GivenTooSmallOrTooLargeBlobsWhenLocalizedThenTheyAreDropped) 
     localizer.Localize(s.bgr, s.saliency, &c);
     ASSERT_EQ(c.size(), 1u);
     EXPECT_NEAR(c[0].centre_y_px, 400.0, 1.5);
+
+    // The 0.2 m tube at the nearest ground the camera sees (111 px wide) is a candidate.
+    Scene near;
+    cv::rectangle(near.saliency, cv::Rect(100, 400, 111, 12), cv::Scalar(255), cv::FILLED);
+    localizer.Localize(near.bgr, near.saliency, &c);
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_NEAR(c[0].centre_x_px, 155.0, 1.5);
 }
 
 TEST(Localization, GivenAnObjectSplitIntoFragmentsWhenLocalizedThenOneCandidateCoversIt) {
