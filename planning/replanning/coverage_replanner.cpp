@@ -44,8 +44,10 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
         shift_m > config_.shift_tolerance_m || turn_rad > config_.shift_tolerance_rad;
     for (Ring& ring : visited_) ring = Transform(map_correction, ring);
     for (auto& path : swept_paths_) path = Transform(map_correction, path);
+    for (auto& path : visited_sweeps_) path = Transform(map_correction, path);
     if (reset && !visited_.empty()) {
         visited_.clear();
+        visited_sweeps_.clear();
         stats_.visited_area_m2 = 0.0;
         ++stats_.memory_resets;
     }
@@ -111,6 +113,33 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
         cv::erode(blocked, blocked,
                   cv::getStructuringElement(cv::MORPH_ELLIPSE,
                                             cv::Size(2 * shrink_px + 1, 2 * shrink_px + 1)));
+    }
+    // And what each sweep covered: everything within pitch / 2 of its path (the planner's
+    // promise), less the same margin. The eroded sector alone may rasterise to nothing (a
+    // sector one or two cells wide, or a sliver with a one-point sweep), and then it is planned
+    // and swept again without end; the band also takes in the slivers a re-decomposition
+    // leaves along a swept sector's edges, which the sweep beside them covered.
+    const double swept_radius_px = (0.5 * pitch - shrink_m) / cspace.resolution_m;
+    if (swept_radius_px >= 1.0) {
+        const int thickness = 2 * static_cast<int>(std::floor(swept_radius_px)) + 1;
+        const auto cell_of = [&](const Point& p) {
+            const Point q = (p - cspace.origin_m) / cspace.resolution_m - Point(0.5, 0.5);
+            return cv::Point(static_cast<int>(std::lround(q.x())),
+                             static_cast<int>(std::lround(q.y())));
+        };
+        std::vector<const std::vector<Point>*> sweeps;
+        for (const auto& sweep : visited_sweeps_) sweeps.push_back(&sweep);
+        if (keep) sweeps.push_back(&keep->sweep);  // in progress: it will be swept
+        for (const std::vector<Point>* path : sweeps) {
+            const std::vector<Point>& sweep = *path;
+            if (sweep.size() == 1) {
+                cv::circle(blocked, cell_of(sweep[0]), thickness / 2, cv::Scalar(255), cv::FILLED);
+            }
+            for (std::size_t i = 1; i < sweep.size(); ++i) {
+                cv::line(blocked, cell_of(sweep[i - 1]), cell_of(sweep[i]), cv::Scalar(255),
+                         thickness, cv::LINE_8);
+            }
+        }
     }
     OccupancyGrid to_cover = cspace;
     to_cover.free = cv::Mat();  // cv::Mat copies share pixels: give this one its own
@@ -203,6 +232,7 @@ void CoverageReplanner::CompleteCurrentSector() {
     if (current_ >= plan_.size()) return;
     const PlannedSector& done = plan_[current_];
     visited_.push_back(done.sector);
+    visited_sweeps_.push_back(done.sweep);
     swept_paths_.push_back(done.sweep);
     stats_.visited_area_m2 += std::abs(SignedArea(done.sector));
     ++current_;

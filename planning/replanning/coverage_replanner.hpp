@@ -30,8 +30,8 @@ struct ReplannerConfig {
     CoveragePlannerConfig planner;
     double shift_tolerance_m = 2.0;  // larger map corrections drop the visited memory
     double shift_tolerance_rad = 0.05;
-    // Swept areas are blocked out shrunk by this much (plus the map shift), so rasterisation
-    // never blocks unswept free space.
+    // Swept sectors, and the pitch / 2 band round their sweeps, are blocked out shrunk by this
+    // much (plus the map shift), so rasterisation never blocks unswept free space.
     double visited_shrink_m = 0.1;
     // Every transit and sweep is checked against the configuration space and its blocked
     // stretches detoured (DetourObstacles): sweeps follow simplified polygons, which may cut
@@ -95,6 +95,7 @@ class CoverageReplanner {
     std::vector<PlannedSector> plan_;
     std::size_t current_ = 0;
     std::vector<Ring> visited_;
+    std::vector<std::vector<Point>> visited_sweeps_;  // the sweeps of visited_, dropped with it
     OccupancyGrid cspace_;
     std::vector<std::vector<Point>> swept_paths_;
     ReplanStats stats_;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 
 #include <opencv2/imgproc.hpp>
 
@@ -131,6 +132,55 @@ TEST(Replanner, ReplanningRepeatedlyUntilDoneCoversEverything) {
     EXPECT_GE(CoverageAfter(r, Field(true)), 0.995);
     EXPECT_GT(r.stats().replans, 2);
     EXPECT_EQ(r.stats().memory_resets, 0);
+}
+
+// Replanning after every sector, from where the sweep ended, as the rover does while the map
+// keeps changing: the plan runs out, and a swept place is not planned again. The memory once
+// blocked out only each swept sector shrunk by 0.1 m; at the rover's 0.5 m cells that erosion
+// is a whole cell, a sector one or two cells wide left nothing behind, and it was planned and
+// swept again without end (tests/integration/planning/replanning has that case on the nsrrc
+// map). Here: 30 fields of rocks and hedges at 0.5 m cells, at the rover's pitch.
+TEST(Replanner, ReplanningAfterEverySectorRunsOutAndNeverPlansASweptPlaceAgain) {
+    for (unsigned seed = 1; seed <= 30; ++seed) {
+        std::mt19937 rng(seed);
+        OccupancyGrid map;
+        map.resolution_m = 0.5;
+        map.free = cv::Mat::zeros(60, 60, CV_8UC1);
+        map.free(cv::Rect(2, 2, 56, 56)).setTo(255);
+        for (int k = 0; k < 8; ++k) {
+            const cv::Point c(4 + static_cast<int>(rng() % 52), 4 + static_cast<int>(rng() % 52));
+            cv::circle(map.free, c, static_cast<int>(rng() % 3), cv::Scalar(0), cv::FILLED);
+        }
+        for (int k = 0; k < 2; ++k) {
+            const cv::Rect hedge(4 + static_cast<int>(rng() % 40), 4 + static_cast<int>(rng() % 40),
+                                 1 + static_cast<int>(rng() % 12), 1 + static_cast<int>(rng() % 3));
+            cv::rectangle(map.free, hedge, cv::Scalar(0), cv::FILLED);
+        }
+        ReplannerConfig config = Config();
+        config.planner.pitch_m = 5.92;
+        config.planner.map.robot_radius_m = 0.6;
+        CoverageReplanner r(config);
+        Point at(3.0, 3.0);
+        r.Update(map, std::nullopt, at);
+        const std::size_t first_plan = r.plan().size();
+        std::vector<Point> swept_ends;
+        std::size_t completed = 0;
+        while (!r.Done() && completed < 4 * first_plan) {
+            const PlannedSector& s = r.plan()[r.current()];
+            if (!s.sweep.empty()) at = s.sweep.back();
+            for (const Point& before : swept_ends) {
+                ASSERT_GT((before - at).norm(), 1e-6)
+                    << "field " << seed << ": sector " << completed << " ends at (" << at.x()
+                    << "," << at.y() << ") like an earlier one: a swept place is swept again";
+            }
+            swept_ends.push_back(at);
+            r.CompleteCurrentSector();
+            ++completed;
+            r.Update(map, std::nullopt, at);
+        }
+        EXPECT_TRUE(r.Done()) << "field " << seed << ": " << completed << " sectors, first plan "
+                              << first_plan;
+    }
 }
 
 TEST(Replanner, SmallMapShiftMovesTheMemoryAndReSweepsItsRims) {
