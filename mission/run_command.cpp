@@ -6,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <opencv2/core/utility.hpp>
+
 #include "drivers/recording/recorder.hpp"
 #include "hal/log.hpp"
 #include "mission/args.hpp"
@@ -233,6 +235,11 @@ int RunCommand(const std::vector<std::string>& argv) {
 }
 
 int RunStack(const StackRun& run) {
+    // The static schedule owns the cores. OpenCV's own worker pool would run the
+    // detection and planning tasks' image work on threads the schedule does not
+    // know, pre-empting the rate groups, with CPU time no task's budget sees;
+    // sequential, each task's work stays on its own group's thread.
+    cv::setNumThreads(0);
     const RoverConfig& config = *run.config;
     hal::Hal* hal = run.hal;
     hal::Logger& log = *run.log;
