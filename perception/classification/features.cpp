@@ -15,6 +15,7 @@ std::array<double, kShapeFeatureCount> ShapeMetadata(const BlobShape& s) {
     f[static_cast<int>(ShapeFeature::kPerimeter)] = s.perimeter_px;
     f[static_cast<int>(ShapeFeature::kMajorAxisLength)] = s.major_axis_px;
     f[static_cast<int>(ShapeFeature::kExtent)] = s.extent;
+    f[static_cast<int>(ShapeFeature::kVerticalSpread)] = s.vertical_spread;
     return f;
 }
 

@@ -1,12 +1,12 @@
 #pragma once
 // Features of a candidate blob for the classifier (the paper's section 3.2.3):
-// separate Cb and Cr histograms of the blob's pixels and seven shape metadata
-// features, concatenated (early fusion).
+// separate Cb and Cr histograms of the blob's pixels and the paper's seven shape
+// metadata features and one of ours, concatenated (early fusion).
 //
 // Raw layout (RawFeatures), before the classifier's normalisation:
 //   [0, bins)            Cb histogram, counts / pixel count (sums to 1)
 //   [bins, 2 bins)       Cr histogram, likewise
-//   [2 bins, 2 bins + 7) shape metadata, in ShapeFeature order, raw units
+//   [2 bins, 2 bins + 8) shape metadata, in ShapeFeature order, raw units
 // Pure computation; no I/O.
 
 #include <array>
@@ -24,8 +24,14 @@ enum class ShapeFeature : int {
     kPerimeter = 4,          // px
     kMajorAxisLength = 5,    // px
     kExtent = 6,             // area / box area
+    // Ours, not the paper's (BlobShape::vertical_spread), (0, 1). Without it
+    // a standing white hook and a white flower had the same colour and
+    // nearly the same seven values: hooks were the largest share of the
+    // cascade's misses taken for background (bench-perception.json,
+    // cascade.*.missed.background), and flowers its hook false positives.
+    kVerticalSpread = 7,
 };
-inline constexpr int kShapeFeatureCount = 7;
+inline constexpr int kShapeFeatureCount = 8;
 
 struct FeatureParams {
     // Per channel, over 0..255. The paper leaves the count open; 32 (with soft

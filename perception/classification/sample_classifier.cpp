@@ -16,7 +16,8 @@ namespace forager::perception {
 namespace {
 
 constexpr const char* kFormatName = "forager-sample-classifier";
-constexpr int kFormatVersion = 1;
+// 2: eight shape features (the paper's seven and vertical spread); 1 had seven.
+constexpr int kFormatVersion = 2;
 
 // A trained one-vs-one SVM in the stored form.
 struct OvoModel {

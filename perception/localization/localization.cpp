@@ -34,6 +34,7 @@ BlobShape MeasureBlob(const cv::Mat& mask, const cv::Mat& luma) {
     s.major_axis_px = 4.0 * std::sqrt(l1);
     s.minor_axis_px = 4.0 * std::sqrt(l2);
     s.eccentricity = l1 > 0.0 ? std::sqrt(std::max(0.0, 1.0 - l2 / l1)) : 0.0;
+    s.vertical_spread = c02 / (c20 + c02);
 
     std::vector<std::vector<cv::Point>> contours;
     cv::Mat work = mask.clone();  // findContours may modify its input in older OpenCV

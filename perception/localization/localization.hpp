@@ -91,6 +91,11 @@ struct BlobShape {
     double minor_axis_px = 0.0;
     double extent = 0.0;          // area / box area, in (0, 1]
     double albedo = 0.0;          // mean luma Y of the blob's pixels, in [0, 1]
+    // Ours, not the paper's: the share of the blob's second moment that lies
+    // along the image's vertical, in (0, 1): 0.5 for a disc, near 1 for an
+    // upright stroke such as a standing hook, under 0.5 for a flat flower
+    // seen from above at a slant.
+    double vertical_spread = 0.5;
 };
 
 struct BlobCandidate {

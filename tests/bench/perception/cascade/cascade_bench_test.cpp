@@ -52,6 +52,12 @@ struct Counts {
     // Table 5.
     double images_localized = 0, objects_localized = 0, objects_missed = 0, false_positives = 0;
     double background_rejected = 0;
+    // Why each missed object was missed (the first stage that lost it), by class.
+    struct Misses {
+        double presence = 0, not_localized = 0, background = 0, low_probability = 0,
+               wrong_class = 0;
+    };
+    std::array<Misses, perception::kDetectionClassCount> misses{};
 };
 
 double Safe(double a, double b) { return b > 0 ? a / b : 0.0; }
@@ -65,6 +71,7 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
         c->fn += static_cast<double>(image.objects.size());
         c->objects_missed += static_cast<double>(image.objects.size());
         if (image.objects.empty()) c->background_rejected += 1;
+        for (const auto& o : image.objects) c->misses[static_cast<std::size_t>(o.label)].presence += 1;
         return;
     }
     c->images_localized += 1;
@@ -89,8 +96,10 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
         DetectionClass cls;
     };
     std::vector<Det> dets;
+    std::vector<perception::ClassProbabilities> probabilities;
     for (const auto& k : image.candidates) {
         const auto p = classifier.Classify(k.features);
+        probabilities.push_back(p);
         if (p.best == DetectionClass::kBackground || p.best_probability < min_probability) continue;
         dets.push_back({k.x, k.y, p.best_probability, p.best});
     }
@@ -115,7 +124,31 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
             c->fp += 1;
         }
     }
-    for (bool u : used) c->fn += u ? 0 : 1;
+    for (std::size_t i = 0; i < image.objects.size(); ++i) {
+        if (used[i]) continue;
+        c->fn += 1;
+        const auto& o = image.objects[i];
+        auto& why = c->misses[static_cast<std::size_t>(o.label)];
+        bool near = false, right_but_unsure = false, other_class = false;
+        for (std::size_t k = 0; k < image.candidates.size(); ++k) {
+            const auto& cand = image.candidates[k];
+            if (std::hypot(cand.x - o.centre_x_px, cand.y - o.centre_y_px) > kMatchRadiusPx) continue;
+            near = true;
+            const auto& p = probabilities[k];
+            right_but_unsure |= p.best == o.label;
+            other_class |= p.best != o.label && p.best != DetectionClass::kBackground &&
+                           p.best_probability >= min_probability;
+        }
+        if (!near) {
+            why.not_localized += 1;
+        } else if (other_class) {
+            why.wrong_class += 1;
+        } else if (right_but_unsure) {
+            why.low_probability += 1;
+        } else {
+            why.background += 1;
+        }
+    }
 }
 
 TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
@@ -254,11 +287,27 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
                     "%.0f candidate false positives, %.0f images localized\n",
                     prefix.c_str(), p, r, Safe(2 * p * r, p + r), c.tp, c.fp, c.fn,
                     c.objects_localized, objects, c.false_positives, c.images_localized);
+        Counts::Misses total;
         for (DetectionClass k : perception::kSampleClasses) {
             const auto i = static_cast<std::size_t>(k);
-            std::printf("  %-6s precision %.3f (%.0f / %.0f)\n", perception::ToString(k),
-                        Safe(c.class_tp[i], c.class_det[i]), c.class_tp[i], c.class_det[i]);
+            const auto& m = c.misses[i];
+            std::printf("  %-6s precision %.3f (%.0f / %.0f); missed: presence %.0f, not localized "
+                        "%.0f, background %.0f, below min probability %.0f, other class %.0f\n",
+                        perception::ToString(k), Safe(c.class_tp[i], c.class_det[i]),
+                        c.class_tp[i], c.class_det[i], m.presence, m.not_localized, m.background,
+                        m.low_probability, m.wrong_class);
+            total.presence += m.presence;
+            total.not_localized += m.not_localized;
+            total.background += m.background;
+            total.low_probability += m.low_probability;
+            total.wrong_class += m.wrong_class;
         }
+        // Where the recall goes: the stage that lost each missed object.
+        json.Set("cascade." + prefix + ".missed.presence", total.presence);
+        json.Set("cascade." + prefix + ".missed.not_localized", total.not_localized);
+        json.Set("cascade." + prefix + ".missed.background", total.background);
+        json.Set("cascade." + prefix + ".missed.below_min_probability", total.low_probability);
+        json.Set("cascade." + prefix + ".missed.other_class", total.wrong_class);
     };
     put("pd", pd);
     put("nopd", nopd);

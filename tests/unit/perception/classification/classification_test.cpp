@@ -144,6 +144,9 @@ std::vector<TrainingSample> Synthetic(int per_class, std::uint64_t seed) {
             s.features[32 + 4] = 30.0f;
             s.features[32 + 5] = static_cast<float>(12 + 2 * noise(rng));
             s.features[32 + 6] = static_cast<float>(0.7 + 0.05 * noise(rng));
+            // Vertical spread: the elongated classes stand upright.
+            s.features[32 + 7] = static_cast<float>(std::clamp(0.5 + 0.4 * (elong[c] - 0.5) +
+                                                                   0.05 * noise(rng), 0.05, 0.95));
             out.push_back(std::move(s));
         }
     }

@@ -152,6 +152,26 @@ TEST(Localization, GivenAFilledRectangleWhenMeasuredThenItsPropertiesAreExact) {
     EXPECT_NEAR(s.major_axis_px, 2.0 * 20.0 / std::sqrt(3.0), 1e-6);
     EXPECT_NEAR(s.minor_axis_px, 2.0 * 8.0 / std::sqrt(3.0), 1e-6);
     EXPECT_GT(s.eccentricity, 0.9);
+    // Pixel-square variances L^2 / 12 along each axis: 400 / (400 + 64).
+    EXPECT_NEAR(s.vertical_spread, 400.0 / 464.0, 1e-9);
+}
+
+TEST(Localization, GivenAStandingAndALyingStrokeAndADiscWhenMeasuredThenVerticalSpreadTellsThemApart) {
+    const cv::Mat luma(60, 60, CV_8UC1, cv::Scalar(128));
+    cv::Mat standing(60, 60, CV_8UC1, cv::Scalar(0));
+    cv::rectangle(standing, cv::Rect(28, 10, 4, 30), cv::Scalar(255), cv::FILLED);
+    cv::Mat lying(60, 60, CV_8UC1, cv::Scalar(0));
+    cv::ellipse(lying, cv::Point(30, 30), cv::Size(15, 4), 0.0, 0.0, 360.0, cv::Scalar(255), cv::FILLED);
+    cv::Mat disc(60, 60, CV_8UC1, cv::Scalar(0));
+    cv::circle(disc, cv::Point(30, 30), 10, cv::Scalar(255), cv::FILLED);
+    EXPECT_GT(MeasureBlob(standing, luma).vertical_spread, 0.95);
+    EXPECT_LT(MeasureBlob(lying, luma).vertical_spread, 0.1);
+    EXPECT_NEAR(MeasureBlob(disc, luma).vertical_spread, 0.5, 0.01);
+    // Turned a quarter, a stroke is no longer upright, however elongated.
+    cv::Mat turned;
+    cv::transpose(standing, turned);
+    EXPECT_LT(MeasureBlob(turned, luma).vertical_spread, 0.05);
+    EXPECT_NEAR(MeasureBlob(turned, luma).eccentricity, MeasureBlob(standing, luma).eccentricity, 1e-9);
 }
 
 }  // namespace
