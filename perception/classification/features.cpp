@@ -43,18 +43,33 @@ void ComputeFeatures(const BlobCandidate& candidate, const FeatureParams& params
         };
         float* cb = features->data();
         float* cr = features->data() + bins;
+        // Brightness gain of the chroma (chroma_reference_luma), from the blob's mean luma.
+        float gain = 1.0f;
+        if (params.chroma_reference_luma > 0.0) {
+            const double mean_luma = cv::mean(ycc, mask)[0];
+            gain = static_cast<float>(params.chroma_reference_luma / std::max(mean_luma, 8.0));
+        }
+        // A lookup per chroma level: the gain applied about neutral, clamped to 0..255.
+        std::array<std::uint8_t, 256> level{};
+        for (int v = 0; v < 256; ++v) {
+            const float scaled = 128.0f + gain * static_cast<float>(v - 128);
+            level[static_cast<std::size_t>(v)] =
+                static_cast<std::uint8_t>(std::clamp(std::lround(scaled), 0L, 255L));
+        }
         for (int y = 0; y < ycc.rows; ++y) {
             const cv::Vec3b* p = ycc.ptr<cv::Vec3b>(y);
             const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
             for (int x = 0; x < ycc.cols; ++x) {
                 if (!m[x]) continue;
                 // OpenCV's YCrCb order: channel 1 is Cr, channel 2 is Cb.
+                const int cr_level = level[p[x][1]];
+                const int cb_level = level[p[x][2]];
                 if (soft) {
-                    add_soft(cr, p[x][1]);
-                    add_soft(cb, p[x][2]);
+                    add_soft(cr, cr_level);
+                    add_soft(cb, cb_level);
                 } else {
-                    cr[p[x][1] * bins / 256] += 1.0f;
-                    cb[p[x][2] * bins / 256] += 1.0f;
+                    cr[cr_level * bins / 256] += 1.0f;
+                    cb[cb_level * bins / 256] += 1.0f;
                 }
                 ++count;
             }

@@ -44,6 +44,18 @@ struct FeatureParams {
     // recall on environments not trained on (bench-perception.json, and the
     // inner leave-one-environment-out folds of the training environments).
     bool soft_binning = true;
+    // Ours, not the paper's: Cb and Cr of the blob's pixels taken about
+    // neutral (128) and scaled by reference_luma / the blob's mean luma
+    // before binning. YCbCr chroma grows with brightness, so the same orange
+    // tube in a tree's shadow had the chroma of a dull brown and was called
+    // background; one gain per blob (not per pixel, which amplifies the noise
+    // of dark pixels) takes the light out of the colour and leaves it to the
+    // albedo feature. 0 turns it off (the paper's histograms). Held-out
+    // cascade with presence detection: tubes taken for background 15 -> 7,
+    // precision / recall 0.949 / 0.758 -> 0.946 / 0.766. 128 is mid-grey, not
+    // tuned: 96 and 176 gave 0.947 / 0.770 and 0.958 / 0.770 on the same
+    // folds, within their noise.
+    double chroma_reference_luma = 128.0;
 };
 
 inline int FeatureDimension(const FeatureParams& p) { return 2 * p.chroma_bins + kShapeFeatureCount; }

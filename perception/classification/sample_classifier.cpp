@@ -412,6 +412,7 @@ std::string SampleClassifier::Serialise() const {
     fs << "version" << kFormatVersion;
     fs << "chroma_bins" << feature_params_.chroma_bins;
     fs << "chroma_soft_binning" << (feature_params_.soft_binning ? 1 : 0);
+    fs << "chroma_reference_luma" << feature_params_.chroma_reference_luma;
     fs << "shape_normalisation"
        << (shape_normalisation_ == ShapeNormalisation::kDoubleCentre ? "double_centre" : "min_max");
     fs << "shape_weight" << shape_weight_;
@@ -481,6 +482,19 @@ std::optional<SampleClassifier> SampleClassifier::Parse(const std::string& text,
             c.feature_params_.soft_binning = static_cast<int>(soft) == 1;
         } else {
             return fail("chroma_soft_binning must be 0 or 1");
+        }
+        // Absent in the models written before it existed, whose chroma was not normalised.
+        const cv::FileNode reference = root["chroma_reference_luma"];
+        if (reference.empty() || reference.isNone()) {
+            c.feature_params_.chroma_reference_luma = 0.0;
+        } else if (reference.isReal() || reference.isInt()) {
+            c.feature_params_.chroma_reference_luma = static_cast<double>(reference);
+            if (!(c.feature_params_.chroma_reference_luma >= 0.0 &&
+                  c.feature_params_.chroma_reference_luma <= 255.0)) {
+                return fail("chroma_reference_luma out of 0..255");
+            }
+        } else {
+            return fail("chroma_reference_luma is not a number");
         }
         if (!root["shape_normalisation"].isString()) return fail("shape_normalisation missing");
         const std::string norm = root["shape_normalisation"].string();

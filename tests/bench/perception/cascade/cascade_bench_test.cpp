@@ -62,6 +62,19 @@ struct Counts {
 
 double Safe(double a, double b) { return b > 0 ? a / b : 0.0; }
 
+// FORAGER_BENCH_CASCADE_LIST_MISSES set: a line per object the cascade with
+// presence detection missed, for looking at them by hand.
+void ListMiss(const ImageData& image, const perception::LabelledObject& o, const char* reason) {
+    double nearest = 1e9;
+    for (const auto& k : image.candidates) {
+        nearest = std::min(nearest, std::hypot(k.x - o.centre_x_px, k.y - o.centre_y_px));
+    }
+    std::printf("miss %s %s box %dx%d at (%.0f, %.0f), %zu candidates, nearest %.0f px: %s\n",
+                image.file.c_str(), perception::ToString(o.label), o.box.x_max - o.box.x_min + 1,
+                o.box.y_max - o.box.y_min + 1, o.centre_x_px, o.centre_y_px,
+                image.candidates.size(), nearest, reason);
+}
+
 // One test image through the trained models (pd: presence gate on).
 void Evaluate(const ImageData& image, const perception::PresenceDetector& presence,
               const perception::SampleClassifier& classifier, bool pd, double min_probability,
@@ -71,7 +84,10 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
         c->fn += static_cast<double>(image.objects.size());
         c->objects_missed += static_cast<double>(image.objects.size());
         if (image.objects.empty()) c->background_rejected += 1;
-        for (const auto& o : image.objects) c->misses[static_cast<std::size_t>(o.label)].presence += 1;
+        for (const auto& o : image.objects) {
+            c->misses[static_cast<std::size_t>(o.label)].presence += 1;
+            if (std::getenv("FORAGER_BENCH_CASCADE_LIST_MISSES")) ListMiss(image, o, "presence");
+        }
         return;
     }
     c->images_localized += 1;
@@ -139,15 +155,20 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
             other_class |= p.best != o.label && p.best != DetectionClass::kBackground &&
                            p.best_probability >= min_probability;
         }
+        const char* reason = "background";
         if (!near) {
             why.not_localized += 1;
+            reason = "not_localized";
         } else if (other_class) {
             why.wrong_class += 1;
+            reason = "other_class";
         } else if (right_but_unsure) {
             why.low_probability += 1;
+            reason = "below_min_probability";
         } else {
             why.background += 1;
         }
+        if (pd && std::getenv("FORAGER_BENCH_CASCADE_LIST_MISSES")) ListMiss(image, o, reason);
     }
 }
 

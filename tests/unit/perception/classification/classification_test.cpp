@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include <opencv2/imgproc.hpp>
+
 #include "perception/classification/features.hpp"
 #include "perception/classification/probability.hpp"
 #include "perception/classification/sample_classifier.hpp"
@@ -24,6 +26,7 @@ TEST(Features, GivenAOneColourBlobWhenComputedThenEachHistogramHasOneFullBin) {
     FeatureParams p;
     p.chroma_bins = 16;
     p.soft_binning = false;
+    p.chroma_reference_luma = 0.0;  // the paper's histograms, chroma as it is
     std::vector<float> f;
     ComputeFeatures(c, p, &f);
     ASSERT_EQ(static_cast<int>(f.size()), FeatureDimension(p));
@@ -52,10 +55,51 @@ double ShiftedIntersection(const FeatureParams& p, int cb, int shift) {
     return k;
 }
 
+// A blob of one colour (BGR), as the localizer hands it over: YCrCb pixels and a full mask.
+BlobCandidate OneColourBlob(const cv::Scalar& bgr) {
+    BlobCandidate c;
+    const cv::Mat pixels(8, 8, CV_8UC3, bgr);
+    cv::cvtColor(pixels, c.ycrcb, cv::COLOR_BGR2YCrCb);
+    c.mask = cv::Mat(8, 8, CV_8UC1, cv::Scalar(255));
+    return c;
+}
+
+double ChromaIntersection(const std::vector<float>& a, const std::vector<float>& b, int bins) {
+    double k = 0.0;
+    for (int i = 0; i < 2 * bins; ++i) {
+        k += std::min(a[static_cast<std::size_t>(i)], b[static_cast<std::size_t>(i)]);
+    }
+    return k;
+}
+
+TEST(Features, GivenTheSameColourInSunAndInShadeWhenNormalisedThenTheChromaHistogramsAgree) {
+    // The orange tube lit, and at 40 % of that light under a tree.
+    const BlobCandidate sun = OneColourBlob(cv::Scalar(20, 105, 255));
+    const BlobCandidate shade = OneColourBlob(cv::Scalar(8, 42, 102));
+    FeatureParams normalised;
+    ASSERT_GT(normalised.chroma_reference_luma, 0.0);  // on by default
+    FeatureParams raw = normalised;
+    raw.chroma_reference_luma = 0.0;
+    std::vector<float> a, b;
+    ComputeFeatures(sun, raw, &a);
+    ComputeFeatures(shade, raw, &b);
+    const double raw_k = ChromaIntersection(a, b, raw.chroma_bins);
+    ComputeFeatures(sun, normalised, &a);
+    ComputeFeatures(shade, normalised, &b);
+    const double normalised_k = ChromaIntersection(a, b, normalised.chroma_bins);
+    EXPECT_LT(raw_k, 0.5);         // of 2: shade moves the chroma several bins toward grey
+    EXPECT_GT(normalised_k, 1.6);  // the same colour, whatever the light
+    // A grey blob stays grey at any gain.
+    ComputeFeatures(OneColourBlob(cv::Scalar(60, 60, 60)), normalised, &a);
+    ComputeFeatures(OneColourBlob(cv::Scalar(200, 200, 200)), normalised, &b);
+    EXPECT_GT(ChromaIntersection(a, b, normalised.chroma_bins), 1.9);
+}
+
 TEST(Features, GivenSoftBinningWhenTheChromaShiftsByOneLevelThenTheHistogramBarelyChanges) {
     FeatureParams soft;  // soft binning is the default
     ASSERT_TRUE(soft.soft_binning);
     soft.chroma_bins = 16;
+    soft.chroma_reference_luma = 0.0;  // chroma levels as they are
     FeatureParams hard = soft;
     hard.soft_binning = false;
     // 47 -> 48 crosses a bin border of the 16 hard bins (16 levels each).
@@ -184,6 +228,8 @@ TEST(SampleClassifier, GivenATrainedModelWhenSerialisedAndParsedThenItClassifies
     const auto back = SampleClassifier::Parse(text, &error);
     ASSERT_TRUE(back) << error;
     EXPECT_EQ(back->feature_params().soft_binning, c->feature_params().soft_binning);
+    EXPECT_DOUBLE_EQ(back->feature_params().chroma_reference_luma,
+                     c->feature_params().chroma_reference_luma);
     // A model written before soft binning existed was trained on hard bins.
     std::string old_text = text;
     const auto at = old_text.find("chroma_soft_binning");
