@@ -4,7 +4,6 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
-#include <filesystem>
 #include <set>
 
 #include "hal/linux/hardware_probe.hpp"
@@ -389,15 +388,6 @@ std::vector<HardwareCheck> CheckCameras(const RoverConfig& config) {
         }
     }
     return checks;
-}
-
-std::string DefaultConfigPath() {
-    // As `forager run`: the source tree's file in a checkout, /etc/forager when installed.
-    for (const char* candidate : {"config/rover.yaml", FORAGER_SOURCE_DIR "/config/rover.yaml",
-                                  "/etc/forager/rover.yaml"}) {
-        if (std::filesystem::exists(candidate)) return candidate;
-    }
-    return "config/rover.yaml";
 }
 
 }  // namespace

@@ -19,14 +19,6 @@ namespace forager::mission {
 
 namespace {
 
-std::string DefaultConfigFile() {
-    for (const char* candidate : {"config/rover.yaml", FORAGER_SOURCE_DIR "/config/rover.yaml",
-                                  "/etc/forager/rover.yaml"}) {
-        if (std::filesystem::exists(candidate)) return candidate;
-    }
-    return "";
-}
-
 std::string Number(double v) {
     if (!std::isfinite(v)) return "null";
     char buffer[32];
@@ -172,7 +164,7 @@ int DetectCommand(const std::vector<std::string>& argv_in) {
         camera_index = static_cast<int>(args.Integer("camera", 0, 2).value_or(0));
         params.use_presence = !args.Flag("no-presence");
         params.min_probability = args.Number("min-probability", 0.0, 1.0).value_or(0.5);
-        const std::string config_path = args.Value("config").value_or(DefaultConfigFile());
+        const std::string config_path = args.Value("config").value_or(FindRoverConfigFile());
         if (!config_path.empty()) schema.ApplyFile(config_path);
         schema.ApplyOverrides(args.Values("set"));
     } catch (const UsageError& e) {

@@ -40,15 +40,6 @@ std::vector<Environment> ParseEnvironments(const std::string& list) {
     return out;
 }
 
-std::string DefaultConfigPath() {
-    // As `forager run`: the source tree's file in a checkout, /etc/forager when installed.
-    for (const char* candidate : {"config/rover.yaml", FORAGER_SOURCE_DIR "/config/rover.yaml",
-                                  "/etc/forager/rover.yaml"}) {
-        if (std::filesystem::exists(candidate)) return candidate;
-    }
-    return "config/rover.yaml";
-}
-
 }  // namespace
 
 std::string ExportDatasetHelp() {

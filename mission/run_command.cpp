@@ -52,15 +52,6 @@ bool WriteText(const std::filesystem::path& path, const std::string& text) {
     return static_cast<bool>(out);
 }
 
-std::string DefaultConfigPath() {
-    // The source tree's file when run from a checkout; /etc/forager when installed.
-    for (const char* candidate : {"config/rover.yaml", FORAGER_SOURCE_DIR "/config/rover.yaml",
-                                  "/etc/forager/rover.yaml"}) {
-        if (std::filesystem::exists(candidate)) return candidate;
-    }
-    return "config/rover.yaml";
-}
-
 std::string Hex(std::uint64_t v) {
     char text[24];
     std::snprintf(text, sizeof text, "\"%016llx\"", static_cast<unsigned long long>(v));

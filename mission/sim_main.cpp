@@ -5,13 +5,13 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
-#include <filesystem>
 
 #include "hal/linux/linux_clock.hpp"
 #include "hal/sim/world/world_config.hpp"
 #include "mission/args.hpp"
 #include "mission/cli.hpp"
 #include "mission/config/config_schema.hpp"
+#include "mission/config/rover_config.hpp"
 #include "mission/sim_bridge.hpp"
 
 namespace {
@@ -38,14 +38,6 @@ constexpr const char* kUsage =
     "                     rover's imu.device\n"
     "  --no-can           do not bridge the motors even when the CAN interface exists\n"
     "Prints one line per device, then 'ready'; at the end what was sent and received.\n";
-
-std::string DefaultConfigPath() {
-    for (const char* candidate : {"config/rover.yaml", FORAGER_SOURCE_DIR "/config/rover.yaml",
-                                  "/etc/forager/rover.yaml"}) {
-        if (std::filesystem::exists(candidate)) return candidate;
-    }
-    return "config/rover.yaml";
-}
 
 int Main(int argc, char** argv) {
     const std::vector<std::string> argl(argv + 1, argv + argc);

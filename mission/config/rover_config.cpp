@@ -1,6 +1,7 @@
 #include "mission/config/rover_config.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <set>
 
 #include "hal/camera.hpp"
@@ -203,6 +204,19 @@ std::vector<std::string> CheckRoverConfig(const RoverConfig& c) {
         }
     }
     return problems;
+}
+
+std::string FindRoverConfigFile() {
+    for (const char* candidate : {"config/rover.yaml", FORAGER_SOURCE_DIR "/config/rover.yaml",
+                                  "/etc/forager/rover.yaml"}) {
+        if (std::filesystem::exists(candidate)) return candidate;
+    }
+    return "";
+}
+
+std::string DefaultConfigPath() {
+    std::string found = FindRoverConfigFile();
+    return found.empty() ? "config/rover.yaml" : found;
 }
 
 }  // namespace forager::mission

@@ -165,4 +165,12 @@ void BindRoverConfig(RoverConfig* config, ConfigSchema* schema);
 // the problems (empty when consistent).
 std::vector<std::string> CheckRoverConfig(const RoverConfig& config);
 
+// The rover.yaml a command reads without --config: the working directory's
+// config/rover.yaml, then the source tree's (a checkout), then the installed
+// /etc/forager/rover.yaml; "" when none exists.
+std::string FindRoverConfigFile();
+// FindRoverConfigFile(), or config/rover.yaml when none exists (so that the
+// error names the file looked for).
+std::string DefaultConfigPath();
+
 }  // namespace forager::mission

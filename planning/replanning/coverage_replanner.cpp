@@ -44,10 +44,9 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
         shift_m > config_.shift_tolerance_m || turn_rad > config_.shift_tolerance_rad;
     for (Ring& ring : visited_) ring = Transform(map_correction, ring);
     for (auto& path : swept_paths_) path = Transform(map_correction, path);
-    for (auto& path : visited_sweeps_) path = Transform(map_correction, path);
     if (reset && !visited_.empty()) {
         visited_.clear();
-        visited_sweeps_.clear();
+        remembered_sweeps_from_ = swept_paths_.size();
         stats_.visited_area_m2 = 0.0;
         ++stats_.memory_resets;
     }
@@ -92,10 +91,14 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
     // free space that was not swept.
     cv::Mat blocked = cv::Mat::zeros(cspace.free.size(), CV_8UC1);
     std::vector<std::vector<cv::Point>> polys;
+    // World point -> raster coordinates, cell centres at whole numbers (as OpenCV draws).
+    const auto raster = [&](const Point& p) {
+        return Point((p - cspace.origin_m) / cspace.resolution_m - Point(0.5, 0.5));
+    };
     auto add_ring = [&](const Ring& ring) {
         std::vector<cv::Point> pts;
         for (const Point& p : ring) {
-            const Point q = (p - cspace.origin_m) / cspace.resolution_m - Point(0.5, 0.5);
+            const Point q = raster(p);  // 8 fractional bits for fillPoly
             pts.emplace_back(static_cast<int>(std::lround(q.x() * 256.0)),
                              static_cast<int>(std::lround(q.y() * 256.0)));
         }
@@ -123,12 +126,14 @@ void CoverageReplanner::Update(const OccupancyGrid& map, const std::optional<Rin
     if (swept_radius_px >= 1.0) {
         const int thickness = 2 * static_cast<int>(std::floor(swept_radius_px)) + 1;
         const auto cell_of = [&](const Point& p) {
-            const Point q = (p - cspace.origin_m) / cspace.resolution_m - Point(0.5, 0.5);
+            const Point q = raster(p);
             return cv::Point(static_cast<int>(std::lround(q.x())),
                              static_cast<int>(std::lround(q.y())));
         };
         std::vector<const std::vector<Point>*> sweeps;
-        for (const auto& sweep : visited_sweeps_) sweeps.push_back(&sweep);
+        for (std::size_t i = remembered_sweeps_from_; i < swept_paths_.size(); ++i) {
+            sweeps.push_back(&swept_paths_[i]);
+        }
         if (keep) sweeps.push_back(&keep->sweep);  // in progress: it will be swept
         for (const std::vector<Point>* path : sweeps) {
             const std::vector<Point>& sweep = *path;
@@ -232,7 +237,6 @@ void CoverageReplanner::CompleteCurrentSector() {
     if (current_ >= plan_.size()) return;
     const PlannedSector& done = plan_[current_];
     visited_.push_back(done.sector);
-    visited_sweeps_.push_back(done.sweep);
     swept_paths_.push_back(done.sweep);
     stats_.visited_area_m2 += std::abs(SignedArea(done.sector));
     ++current_;

@@ -95,9 +95,11 @@ class CoverageReplanner {
     std::vector<PlannedSector> plan_;
     std::size_t current_ = 0;
     std::vector<Ring> visited_;
-    std::vector<std::vector<Point>> visited_sweeps_;  // the sweeps of visited_, dropped with it
     OccupancyGrid cspace_;
     std::vector<std::vector<Point>> swept_paths_;
+    // swept_paths_ from this index on are the sweeps of visited_: a memory
+    // reset forgets the sectors and the sweeps before it, not the coverage record.
+    std::size_t remembered_sweeps_from_ = 0;
     ReplanStats stats_;
 };
 
