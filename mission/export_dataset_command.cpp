@@ -52,6 +52,9 @@ std::string ExportDatasetHelp() {
            "  --environments LIST       comma-separated: green_grass,sand,patchy_brown_grass\n"
            "                            (default: all three)\n"
            "  --worlds-per-environment N  worlds the images are spread over (default 2)\n"
+           "  --min-range-m M, --max-range-m M  camera-to-sample ground distance of the\n"
+           "                            sample views (default 1 to 8): a data set of one\n"
+           "                            range band, to measure detection against range\n"
            "  --config FILE             camera of cameras.camera_0 (default: config/rover.yaml)\n"
            "  --set KEY=VALUE           override one configuration value (repeatable)\n"
            "Writes <environment>/<class>/image_NNNN.png and labels.csv\n"
@@ -67,7 +70,8 @@ int ExportDatasetCommand(const std::vector<std::string>& argv) {
         for (const std::string& a : argv) expanded.push_back(a == "-o" ? "--out" : a);
         const Args args(expanded, {},
                         {"out", "seed", "images-per-class", "background", "environments",
-                         "worlds-per-environment", "config", "set"});
+                         "worlds-per-environment", "min-range-m", "max-range-m", "config",
+                         "set"});
         if (!args.positional().empty()) {
             throw UsageError("unexpected argument '" + args.positional().front() + "'");
         }
@@ -87,6 +91,11 @@ int ExportDatasetCommand(const std::vector<std::string>& argv) {
             options.worlds_per_environment = static_cast<int>(*v);
         }
         if (auto v = args.Value("environments")) options.environments = ParseEnvironments(*v);
+        if (auto v = args.Number("min-range-m", 0.1, 100.0)) options.min_range_m = *v;
+        if (auto v = args.Number("max-range-m", 0.1, 100.0)) options.max_range_m = *v;
+        if (!(options.min_range_m < options.max_range_m)) {
+            throw UsageError("--min-range-m must be under --max-range-m");
+        }
 
         RoverConfig config;
         ConfigSchema schema;

@@ -86,6 +86,38 @@ TEST(ExportDataset, SameSeedWritesTheSameFiles) {
     EXPECT_EQ(ReadWholeFile(a / image), ReadWholeFile(b / image));
 }
 
+// Mean box height (pixels) of the sample rows of a labels.csv.
+double MeanBoxHeightPx(const std::string& labels) {
+    double sum = 0.0;
+    int n = 0;
+    const auto lines = Lines(labels);
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+        std::vector<std::string> cells;
+        std::stringstream row(lines[i]);
+        for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+        if (cells.size() < 9 || cells[2] == "background") continue;
+        sum += std::stod(cells[6]) - std::stod(cells[4]) + 1.0;
+        ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+}
+
+TEST(ExportDataset, ARangeBandPutsTheSamplesThatFarFromTheCamera) {
+    const fs::path near = FreshDir("near");
+    const fs::path far = FreshDir("far");
+    const std::string set = "--seed 7 --images-per-class 2 --background 0 --environments sand "
+                            "--worlds-per-environment 1";
+    ASSERT_EQ(Export("-o " + near.string() + " " + set + " --min-range-m 1 --max-range-m 1.5")
+                  .exit_code, 0);
+    ASSERT_EQ(Export("-o " + far.string() + " " + set + " --min-range-m 4 --max-range-m 5")
+                  .exit_code, 0);
+    const double near_px = MeanBoxHeightPx(ReadWholeFile(near / "labels.csv"));
+    const double far_px = MeanBoxHeightPx(ReadWholeFile(far / "labels.csv"));
+    ASSERT_GT(far_px, 0.0);
+    // Image size goes as 1 / range: three times as far, well under half the size.
+    EXPECT_GT(near_px, 2.0 * far_px) << near_px << " px near, " << far_px << " px far";
+}
+
 TEST(ExportDataset, BadOptionsAreUsageErrorsAndWriteNothing) {
     const fs::path dir = FreshDir("bad");
     Result r = Export("--seed 1");
@@ -96,6 +128,10 @@ TEST(ExportDataset, BadOptionsAreUsageErrorsAndWriteNothing) {
     EXPECT_NE(r.output.find("unknown environment 'moon'"), std::string::npos) << r.output;
     r = Export("-o " + dir.string() + " --images-per-class many");
     EXPECT_EQ(r.exit_code, 2);
+    r = Export("-o " + dir.string() + " --min-range-m 5 --max-range-m 4");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.output.find("--min-range-m must be under --max-range-m"), std::string::npos)
+        << r.output;
     EXPECT_FALSE(fs::exists(dir));
 }
 
