@@ -93,8 +93,9 @@ int ExportDatasetCommand(const std::vector<std::string>& argv) {
         if (auto v = args.Value("environments")) options.environments = ParseEnvironments(*v);
         if (auto v = args.Number("min-range-m", 0.1, 100.0)) options.min_range_m = *v;
         if (auto v = args.Number("max-range-m", 0.1, 100.0)) options.max_range_m = *v;
-        if (!(options.min_range_m < options.max_range_m)) {
-            throw UsageError("--min-range-m must be under --max-range-m");
+        // As ExportDataset checks, but a usage error here rather than a failed export.
+        if (options.min_range_m > options.max_range_m) {
+            throw UsageError("--min-range-m must not exceed --max-range-m");
         }
 
         RoverConfig config;

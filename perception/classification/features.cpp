@@ -43,10 +43,11 @@ void ComputeFeatures(const BlobCandidate& candidate, const FeatureParams& params
         };
         float* cb = features->data();
         float* cr = features->data() + bins;
-        // Brightness gain of the chroma (chroma_reference_luma), from the blob's mean luma.
+        // Brightness gain of the chroma (chroma_reference_luma), from the blob's
+        // mean luma, which the localizer measured as its albedo over the same mask.
         float gain = 1.0f;
         if (params.chroma_reference_luma > 0.0) {
-            const double mean_luma = cv::mean(ycc, mask)[0];
+            const double mean_luma = 255.0 * candidate.shape.albedo;
             gain = static_cast<float>(params.chroma_reference_luma / std::max(mean_luma, 8.0));
         }
         // A lookup per chroma level: the gain applied about neutral, clamped to 0..255.

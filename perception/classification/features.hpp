@@ -62,7 +62,8 @@ inline int FeatureDimension(const FeatureParams& p) { return 2 * p.chroma_bins +
 
 std::array<double, kShapeFeatureCount> ShapeMetadata(const BlobShape& shape);
 
-// The raw feature vector of a candidate (its YCrCb region and mask, its shape);
+// The raw feature vector of a candidate (its YCrCb region and mask, its shape;
+// shape.albedo also sets the chroma's brightness gain, chroma_reference_luma);
 // `features` is resized to FeatureDimension(params). An empty mask gives zero histograms.
 void ComputeFeatures(const BlobCandidate& candidate, const FeatureParams& params,
                      std::vector<float>* features);

@@ -64,6 +64,8 @@ double Safe(double a, double b) { return b > 0 ? a / b : 0.0; }
 
 // FORAGER_BENCH_CASCADE_LIST_MISSES set: a line per object the cascade with
 // presence detection missed, for looking at them by hand.
+const bool kListMisses = std::getenv("FORAGER_BENCH_CASCADE_LIST_MISSES") != nullptr;
+
 void ListMiss(const ImageData& image, const perception::LabelledObject& o, const char* reason) {
     double nearest = 1e9;
     for (const auto& k : image.candidates) {
@@ -86,7 +88,7 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
         if (image.objects.empty()) c->background_rejected += 1;
         for (const auto& o : image.objects) {
             c->misses[static_cast<std::size_t>(o.label)].presence += 1;
-            if (std::getenv("FORAGER_BENCH_CASCADE_LIST_MISSES")) ListMiss(image, o, "presence");
+            if (kListMisses) ListMiss(image, o, "presence");
         }
         return;
     }
@@ -168,7 +170,7 @@ void Evaluate(const ImageData& image, const perception::PresenceDetector& presen
         } else {
             why.background += 1;
         }
-        if (pd && std::getenv("FORAGER_BENCH_CASCADE_LIST_MISSES")) ListMiss(image, o, reason);
+        if (pd && kListMisses) ListMiss(image, o, reason);
     }
 }
 

@@ -130,7 +130,7 @@ TEST(ExportDataset, BadOptionsAreUsageErrorsAndWriteNothing) {
     EXPECT_EQ(r.exit_code, 2);
     r = Export("-o " + dir.string() + " --min-range-m 5 --max-range-m 4");
     EXPECT_EQ(r.exit_code, 2);
-    EXPECT_NE(r.output.find("--min-range-m must be under --max-range-m"), std::string::npos)
+    EXPECT_NE(r.output.find("--min-range-m must not exceed --max-range-m"), std::string::npos)
         << r.output;
     EXPECT_FALSE(fs::exists(dir));
 }

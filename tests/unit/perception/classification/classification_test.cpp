@@ -61,6 +61,9 @@ BlobCandidate OneColourBlob(const cv::Scalar& bgr) {
     const cv::Mat pixels(8, 8, CV_8UC3, bgr);
     cv::cvtColor(pixels, c.ycrcb, cv::COLOR_BGR2YCrCb);
     c.mask = cv::Mat(8, 8, CV_8UC1, cv::Scalar(255));
+    cv::Mat luma;
+    cv::extractChannel(c.ycrcb, luma, 0);
+    c.shape = MeasureBlob(c.mask, luma);
     return c;
 }
 
