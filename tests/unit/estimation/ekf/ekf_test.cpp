@@ -292,5 +292,110 @@ TEST(Ekf, SideSpeedsAverageLeftThenRightWheels) {
     EXPECT_FALSE(SideSpeeds(wheels, 1, &l, &r));
 }
 
+// ----------------------------------------------------- wheel slip, accelerometer
+
+// One 100 Hz IMU sample as the rover's 3DM-GX3 streams it (0xC8: acceleration, rate
+// and its own attitude solution), level ground: the true yaw rate, and the forward
+// acceleration (plus an accelerometer bias) on top of gravity.
+ImuSample GyroAndAccel(double t, double yaw_rate, double forward_accel_m_s2,
+                       double accel_bias_m_s2 = 0.0) {
+    ImuSample s = Gyro(t, yaw_rate);
+    s.has_euler = true;
+    s.has_acceleration = true;
+    s.acceleration_m_s2 =
+        Eigen::Vector3d(forward_accel_m_s2 + accel_bias_m_s2, 0.0, kStandardGravity_m_s2);
+    return s;
+}
+
+// The rover's true forward speed over time and the wheels' claim, both at 100 Hz: the IMU
+// feels the true speed's changes, the wheels report `wheel_speed(t)`.
+template <typename TrueSpeed, typename WheelSpeed>
+void DriveWithSlip(Ekf* ekf, double t0, double seconds, TrueSpeed true_speed,
+                   WheelSpeed wheel_speed, double accel_bias_m_s2 = 0.0) {
+    const EkfParams& p = ekf->params();
+    for (int k = 1; k <= static_cast<int>(std::lround(seconds * 100)); ++k) {
+        const double t = t0 + k * 0.01;
+        ekf->Predict(At(t));
+        const double accel = (true_speed(t) - true_speed(t - 0.01)) / 0.01;
+        ekf->UpdateImu(GyroAndAccel(t, 0.0, accel, accel_bias_m_s2));
+        if (k % 2 == 0) {
+            double l = 0, r = 0;
+            Wheels(p, wheel_speed(t), 0.0, &l, &r);
+            ekf->UpdateWheelOdometry(l, r, At(t));
+        }
+    }
+}
+
+TEST(Ekf, AStalledRoverWhoseWheelsKeepTurningStaysWhereItStopped) {
+    // Given a rover driving at 1 m/s that hits a rock at t = 5 s and stands there, its
+    // wheels still turning at 1 m/s, for 5 s
+    const auto truth = [](double t) { return t < 5.0 ? 1.0 : 0.0; };
+    const auto wheels = [](double) { return 1.0; };
+    Ekf with_accel;
+    with_accel.Reset(Eigen::Isometry2d::Identity(), At(0));
+    EkfParams wheels_only_params;
+    wheels_only_params.use_accelerometer = false;
+    Ekf wheels_only(wheels_only_params);
+    wheels_only.Reset(Eigen::Isometry2d::Identity(), At(0));
+    // When both filters get the same wheels and IMU
+    DriveWithSlip(&with_accel, 0.0, 10.0, truth, wheels);
+    DriveWithSlip(&wheels_only, 0.0, 10.0, truth, wheels);
+    // Then the accelerometer-driven one stays near the rock at 5 m and knows it stands;
+    // wheel odometry alone runs on to 10 m
+    EXPECT_NEAR(with_accel.state().x_m, 5.0, 0.3);
+    EXPECT_NEAR(with_accel.state().speed_m_s, 0.0, 0.2);
+    EXPECT_GT(with_accel.counters().wheel_slip_refused, 200u);
+    EXPECT_NEAR(wheels_only.state().x_m, 10.0, 0.2);
+}
+
+TEST(Ekf, TheWheelsAreBelievedAgainOnceTheRoverDrivesOn) {
+    // Given a rover stalled from 5 s to 8 s, wheels turning at 1 m/s throughout, that then
+    // comes free and drives on at 1 m/s
+    const auto truth = [](double t) { return t >= 5.0 && t < 8.0 ? 0.0 : 1.0; };
+    Ekf ekf;
+    ekf.Reset(Eigen::Isometry2d::Identity(), At(0));
+    DriveWithSlip(&ekf, 0.0, 9.0, truth, [](double) { return 1.0; });
+    const std::uint64_t refused_in_stall = ekf.counters().wheel_slip_refused;
+    // When it drives on for 10 s more
+    DriveWithSlip(&ekf, 9.0, 10.0, truth, [](double) { return 1.0; });
+    // Then its 16 m of true travel is what the filter has, and the wheels are fused again
+    EXPECT_NEAR(ekf.state().x_m, 16.0, 0.4);
+    EXPECT_NEAR(ekf.state().speed_m_s, 1.0, 0.05);
+    EXPECT_GT(refused_in_stall, 100u);
+    EXPECT_EQ(ekf.counters().wheel_slip_refused, refused_in_stall);
+}
+
+TEST(Ekf, TheAccelerometerBiasIsLearnedFromTheWheels) {
+    // Given an accelerometer 0.04 m/s^2 (4 mg) off on its forward axis
+    const double bias = 0.04;
+    Ekf ekf;
+    ekf.Reset(Eigen::Isometry2d::Identity(), At(0));
+    // When the rover drives 60 s at 1 m/s with wheels that do not slip
+    DriveWithSlip(&ekf, 0.0, 60.0, [](double) { return 1.0; }, [](double) { return 1.0; },
+                  bias);
+    // Then the bias is known, and a 5 s stall after it costs little
+    EXPECT_NEAR(ekf.state().accel_bias_m_s2, bias, 0.01);
+    const double x_before = ekf.state().x_m;
+    DriveWithSlip(
+        &ekf, 60.0, 5.0, [](double t) { return t < 60.5 ? 1.0 : 0.0; },
+        [](double) { return 1.0; }, bias);
+    EXPECT_NEAR(ekf.state().x_m - x_before, 0.5, 0.3);
+    EXPECT_EQ(ekf.counters().wheel_updates + ekf.counters().wheel_slip_refused, 3250u);
+}
+
+TEST(Ekf, WithoutFreshAccelerationEveryWheelSpeedIsFused) {
+    // Given an IMU that reports only its gyro (no acceleration)
+    Ekf ekf;
+    ekf.Reset(Eigen::Isometry2d::Identity(), At(0));
+    // When the wheels jump from 1 m/s to 0 and back
+    Drive(&ekf, 0.0, 2.0, 1.0, 0.0, true);
+    Drive(&ekf, 2.0, 2.0, 0.0, 0.0, true);
+    Drive(&ekf, 4.0, 2.0, 1.0, 0.0, true);
+    // Then the wheels drive the speed (no gate without an accelerometer)
+    EXPECT_EQ(ekf.counters().wheel_slip_refused, 0u);
+    EXPECT_EQ(ekf.counters().accel_updates, 0u);
+    EXPECT_NEAR(ekf.state().x_m, 4.0, 0.15);
+}
+
 }  // namespace
 }  // namespace forager::estimation
