@@ -74,7 +74,6 @@ void Ekf::Reset(const Eigen::Isometry2d& pose, MonotonicTime t) {
     roll_rad_ = pitch_rad_ = z_m_ = 0.0;
     have_forward_accel_ = false;
     forward_accel_m_s2_ = 0.0;
-    slipping_ = false;
     time_ = t;
     initialized_ = true;
     have_rate_ = false;
@@ -203,30 +202,12 @@ void Ekf::UpdateWheelOdometry(double left_rad_s, double right_rad_s, MonotonicTi
         params_.wheel_yaw_rate_noise_rad_s + params_.wheel_yaw_rate_noise_fraction * std::abs(w);
     const bool accel_driven = params_.use_accelerometer && have_forward_accel_ &&
                               ToSeconds(time_ - forward_accel_time_) <= params_.accel_max_age_s;
-    const bool outside_gate =
-        accel_driven && params_.wheel_slip_gate_chi2 > 0.0 &&
-        nu(0) * nu(0) > params_.wheel_slip_gate_chi2 * (p_(kSpeed, kSpeed) + sv * sv);
-    // Slip turns the wheels faster than the rover moves, never slower: wheels that claim more
-    // speed than the accelerometer left are slip (and their yaw rate is no better; the gyro
-    // has it), for at most max_slip_s; wheels that claim less are believed at once.
-    if (outside_gate && std::abs(v) > std::abs(x_[kSpeed])) {
-        if (!slipping_) {
-            slipping_ = true;
-            slip_since_ = time_;
-        }
-        if (ToSeconds(time_ - slip_since_) < params_.max_slip_s) {
-            ++counters_.wheel_slip_refused;
-            Record();
-            return;
-        }
-    }
-    if (slipping_ || outside_gate) {
-        // The speed goes back to the wheels' now, and only now: without this the position,
-        // correlated with the speed over the refused stretch, would jump ahead after the
-        // fact (a stalled rover "had been driving all along"), and so large an innovation
-        // says nothing about the accelerometer's bias either.
-        for (int i : {kX, kY, kYaw, kAccelBias}) p_(i, kSpeed) = p_(kSpeed, i) = 0.0;
-        slipping_ = false;
+    if (accel_driven && params_.wheel_slip_gate_chi2 > 0.0 &&
+        nu(0) * nu(0) > params_.wheel_slip_gate_chi2 * (p_(kSpeed, kSpeed) + sv * sv)) {
+        // Slip: the wheels' yaw rate is no better than their speed, and the gyro has it.
+        ++counters_.wheel_slip_refused;
+        Record();
+        return;
     }
     Eigen::Matrix2d r = Eigen::Matrix2d::Zero();
     r(0, 0) = sv * sv;

@@ -21,12 +21,18 @@
 // pose). The accelerometer feels the stop: integrated, the deceleration at the
 // contact is the speed the rover lost, whatever the wheels say. So with the
 // accelerometer driving the speed, a wheel speed whose innovation fails a
-// chi-square gate (wheel_slip_gate_chi2) and claims more speed than the
-// accelerometer left is slip and is not fused, for at most max_slip_s (longer,
-// the integration has drifted). Wheels that claim less are believed at once:
-// slip never slows the wheels. When the wheels are taken back after a refused
-// stretch, the speed's correlation with the pose is dropped first, so the pose
-// is not moved after the fact as if the rover had been driving all along.
+// chi-square gate (wheel_slip_gate_chi2) is slip and is not fused; the speed
+// uncertainty then grows with the accelerometer's, so the gate widens and a
+// lasting disagreement is taken back from the wheels in the end. Roll and pitch are kept outside the covariance by a
+// complementary filter: integrated from the body rates, pulled towards the
+// measured attitude with a time constant (they do not feed back into the
+// planar state except through the slope factor cos(pitch) of the ground
+// speed, and the dead-reckoned height used only for deskewing).
+//
+// Time: every input carries its time; Predict(t) integrates up to t. An input
+// older than the filter time is applied at the filter time (counted as late).
+// Nothing here reads a clock, allocates or throws. Called from one task (the
+// fast loop); other tasks read copies of state() and history().
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -76,9 +82,6 @@ struct EkfParams {
     // Wheel speed innovation gate (chi-square, 1 dof): beyond it, the wheels slip.
     // <= 0: no gate.
     double wheel_slip_gate_chi2 = 9.0;
-    // Longest refused stretch: a stall is caught in 4 s (mission stall watch) and backed
-    // out of; a disagreement this long is the accelerometer's drift, not slip.
-    double max_slip_s = 8.0;
 
     // --- initial uncertainty ---
     double initial_position_sigma_m = 0.01;
@@ -221,8 +224,6 @@ class Ekf {
     double forward_accel_m_s2_ = 0.0;
     MonotonicTime forward_accel_time_{};
     bool have_forward_accel_ = false;
-    bool slipping_ = false;  // wheel speeds refused since slip_since_
-    MonotonicTime slip_since_{};
     PoseHistory history_;
     EkfCounters counters_;
 };

@@ -78,13 +78,10 @@ void VehicleModel::Step(double left_speed_m_s, double right_speed_m_s, double dt
     const double slip =
         std::clamp(MeanSlip(world_->GroundTypeAt(st.x_m, st.y_m)) + slip_noise_state_, 0.0, 0.9);
 
-    double wheel_v = 0.5 * (left_speed_m_s + right_speed_m_s) * (1.0 - slip);
+    double v = 0.5 * (left_speed_m_s + right_speed_m_s) * (1.0 - slip);
     const double w = (right_speed_m_s - left_speed_m_s) /
                      (params_.track_width_m * params_.skid_factor) * (1.0 - slip);
-    wheel_v = std::clamp(wheel_v, -params_.max_speed_m_s, params_.max_speed_m_s);
-    const double max_change = std::max(params_.traction_accel_m_s2, 0.0) * dt_s;
-    const double v =
-        st.ground_speed_m_s + std::clamp(wheel_v - st.ground_speed_m_s, -max_change, max_change);
+    v = std::clamp(v, -params_.max_speed_m_s, params_.max_speed_m_s);
 
     const double yaw_mid = st.yaw_rad + 0.5 * w * dt_s;
     const double horizontal = v * std::cos(st.pitch_rad) * dt_s;
@@ -101,19 +98,9 @@ void VehicleModel::Step(double left_speed_m_s, double right_speed_m_s, double dt
         st.odometer_m += std::hypot(nx - st.x_m, ny - st.y_m);
         st.x_m = nx;
         st.y_m = ny;
-        st.ground_speed_m_s = v;
-    } else {
-        st.ground_speed_m_s = 0.0;  // stopped dead by the obstacle or the field's edge
     }
     const bool contact = blocked || outside;
-    // One contact however often the rover, pushed on by its wheels, creeps the last
-    // millimetres to the obstacle from standstill and touches again.
-    if (contact) {
-        if (free_since_contact_s_ >= params_.contact_debounce_s) ++st.collisions;
-        free_since_contact_s_ = 0.0;
-    } else {
-        free_since_contact_s_ += dt_s;
-    }
+    if (contact && !st.in_collision) ++st.collisions;
     st.in_collision = contact;
     st.slip = contact ? 1.0 : slip;
     st.yaw_rad = WrapAngle(st.yaw_rad + w * dt_s);

@@ -7,16 +7,10 @@
 // per-ground-type mean plus a slowly varying random part); speed capped at
 // max_speed_m_s. Height, roll and pitch follow the terrain under the four wheel
 // contacts through a critically damped suspension, so the body motion (and
-// the accelerations the IMU feels) is smooth. The ground speed follows the
-// wheels' (after slip) only as fast as traction allows (traction_accel_m_s2):
-// wheels that jump to a new speed spin up against the ground before the rover
-// does. A move that would bring the collision disc into a blocking obstacle is
-// refused: the rover stops dead (an impact), stays put while its wheels spin
-// (the encoders keep counting), and the contact is counted; a move away from
-// the obstacle starts again from standstill. Without the traction limit a
-// rover grazing a rock stopped and started at full speed within one physics
-// step, and the accelerometer saw the speed flicker between zero and the
-// wheels' from one sample to the next.
+// the accelerations the IMU feels) is smooth. A move that would bring the
+// collision disc into a blocking obstacle is refused: the rover stays put
+// while its wheels spin (the encoders keep counting), and the contact is
+// counted.
 //
 // Frames: world x east, y north, z up; body = base_link (x forward, y left,
 // z up, origin on the ground between the wheels); roll/pitch/yaw are the ROS
@@ -44,9 +38,6 @@ struct VehicleParams {
     double slip_sand = 0.08;
     double slip_noise = 0.015;        // standard deviation of the random part
     double slip_correlation_s = 2.0;  // its correlation time
-    // Largest change of the ground speed the tyres can transmit: friction 0.7 x g on grass.
-    double traction_accel_m_s2 = 6.9;
-    double contact_debounce_s = 0.5;  // a touch within this of the last is the same contact
 };
 
 struct VehicleState {
@@ -60,7 +51,6 @@ struct VehicleState {
     Eigen::Vector3d acceleration_world = Eigen::Vector3d::Zero();     // m/s^2 (of base_link)
     Eigen::Vector3d angular_velocity_body = Eigen::Vector3d::Zero();  // rad/s, base_link
     double slip = 0.0;
-    double ground_speed_m_s = 0.0;  // forward speed over the ground (traction-limited)
     bool in_collision = false;
     std::uint64_t collisions = 0;  // contacts begun
     double odometer_m = 0.0;       // horizontal distance actually travelled
@@ -93,7 +83,6 @@ class VehicleModel {
     double roll_rate_ = 0.0;
     double pitch_rate_ = 0.0;
     double slip_noise_state_ = 0.0;
-    double free_since_contact_s_ = 1e9;  // time out of contact
 };
 
 }  // namespace forager::hal::sim

@@ -151,10 +151,7 @@ TEST_F(ReplayTest, ReplayDecodesTheSameMessagesAndEstimatesTheSameTrajectory) {
     // numerical noise. The noise is the time stamps' only: pcap and candump
     // keep whole microseconds, so lidar and CAN receive times come back up to
     // 1 us early (with sim times on whole microseconds the replayed file is
-    // byte for byte the recorded one). Measured: 1.4e-6 m, 2e-8 in yaw with
-    // constant-speed dead reckoning; 8.6e-6 in qz (0.001 deg) since the
-    // accelerometer drives the EKF's speed, each sample held until the next,
-    // so a stamp 1 us early moves where the held acceleration changes.
+    // byte for byte the recorded one). Measured: 1.4e-6 m, 2e-8 in yaw.
     const auto a = ReadTum(*run_dir_ / "trajectory_estimate.tum");
     const auto b = ReadTum(out / "trajectory_estimate.tum");
     ASSERT_GE(a.size(), 50u);
@@ -167,8 +164,7 @@ TEST_F(ReplayTest, ReplayDecodesTheSameMessagesAndEstimatesTheSameTrajectory) {
         worst_q = std::max(worst_q, std::abs(a[i].qz - b[i].qz));
     }
     EXPECT_LT(worst_m, 1e-4) << "replayed estimate differs from the recorded one";
-    std::printf("replayed estimate: worst %.3g m, %.3g in qz\n", worst_m, worst_q);
-    EXPECT_LT(worst_q, 5e-5);
+    EXPECT_LT(worst_q, 1e-6);
     // Scored against the recorded truth: the same error as the recorded run.
     EXPECT_NEAR(Number(replayed, "ate_mean_m"), Number(recorded, "ate_mean_m"), 1e-3);
     for (const char* file : {"report.html", "map.png", "drivability.pgm", "path.geojson",

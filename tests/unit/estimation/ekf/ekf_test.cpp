@@ -383,28 +383,6 @@ TEST(Ekf, TheAccelerometerBiasIsLearnedFromTheWheels) {
     EXPECT_EQ(ekf.counters().wheel_updates + ekf.counters().wheel_slip_refused, 3250u);
 }
 
-TEST(Ekf, AnAccelerometerThatDisagreesLongerThanAStallLosesToTheWheelsWithoutAJump) {
-    // Given a rover driving steadily at 1 m/s whose accelerometer reports one spurious
-    // 1 m/s drop at t = 5 s (a knock on the unit), wheels right throughout
-    Ekf ekf;
-    ekf.Reset(Eigen::Isometry2d::Identity(), At(0));
-    const auto wheels = [](double) { return 1.0; };
-    const auto felt = [](double t) { return t < 5.0 ? 1.0 : 0.0; };
-    // When it drives on for 5 s (refusing the wheels) and then 2 s more
-    DriveWithSlip(&ekf, 0.0, 10.0, felt, wheels);
-    const double x_refusing = ekf.state().x_m;
-    const std::uint64_t refused = ekf.counters().wheel_slip_refused;
-    DriveWithSlip(&ekf, 10.0, 4.0, felt, wheels);
-    // Then within max_slip_s (8 s, 400 wheel messages) it has taken the wheels' speed back,
-    // and the pose went on from where it was instead of jumping ahead by what the wheels
-    // drove while refused (5 m)
-    EXPECT_GT(refused, 200u);
-    EXPECT_LE(ekf.counters().wheel_slip_refused, 400u);
-    EXPECT_NEAR(ekf.state().speed_m_s, 1.0, 0.05);
-    EXPECT_LT(ekf.state().x_m - x_refusing, 4.2);
-    EXPECT_GT(ekf.state().x_m - x_refusing, 1.0);
-}
-
 TEST(Ekf, WithoutFreshAccelerationEveryWheelSpeedIsFused) {
     // Given an IMU that reports only its gyro (no acceleration)
     Ekf ekf;

@@ -12,7 +12,6 @@
 #include <string>
 
 #include "hal/sim/world/ray_caster.hpp"
-#include "hal/sim/world/vehicle.hpp"
 #include "hal/sim/world/world_config.hpp"
 #include "tests/unit/hal/sim_world/sim_world_test_support.hpp"
 
@@ -213,45 +212,6 @@ TEST(WorldQuery, PlanarTerrainIsExact) {
             EXPECT_NEAR(n.x(), -gx / std::sqrt(1 + gx * gx + gy * gy), 1e-5);
         }
     }
-}
-
-VehicleParams NoSlipVehicle() {
-    VehicleParams p;
-    p.slip_green_grass = p.slip_brown_grass = p.slip_sand = p.slip_noise = 0.0;
-    return p;
-}
-
-TEST(Vehicle, TheGroundSpeedFollowsTheWheelsOnlyAsFastAsTractionAllows) {
-    // Given a rover standing on flat open ground
-    const World world = GenerateWorld(testing::EmptyConfig());
-    VehicleModel rover(world, NoSlipVehicle(), 1);
-    const double x0 = rover.state().x_m;
-    // When its wheels jump to 1 m/s, stepped at 400 Hz
-    for (int k = 0; k < 20; ++k) rover.Step(1.0, 1.0, 0.0025);
-    // Then after 50 ms the rover has reached only what 0.7 g gives (0.35 m/s) ...
-    EXPECT_NEAR(rover.state().ground_speed_m_s, 6.9 * 0.05, 1e-9);
-    // ... and the wheels' speed after 0.15 s, which it then holds
-    for (int k = 0; k < 200; ++k) rover.Step(1.0, 1.0, 0.0025);
-    EXPECT_NEAR(rover.state().ground_speed_m_s, 1.0, 1e-9);
-    EXPECT_NEAR(rover.state().x_m - x0, 0.55 - 0.5 * 1.0 * 1.0 / 6.9, 0.01);
-}
-
-TEST(Vehicle, ARoverStoppedByAWallStartsAgainFromStandstill) {
-    // Given a rover driving at 1 m/s towards a wall 3 m ahead
-    World w = GenerateWorld(testing::EmptyConfig(40.0));
-    w.AddBuilding(25.0, 20.0, 0.0, 4.0, 10.0, 3.0);  // face at x = 23, the rover at x = 20
-    w.Finalize();
-    VehicleModel rover(w, NoSlipVehicle(), 1);
-    for (int k = 0; k < 2000; ++k) rover.Step(1.0, 1.0, 0.0025);
-    // Then it stands at the wall with its wheels still turning, one contact counted
-    EXPECT_TRUE(rover.state().in_collision);
-    EXPECT_EQ(rover.state().collisions, 1u);
-    EXPECT_EQ(rover.state().ground_speed_m_s, 0.0);
-    EXPECT_NEAR(rover.state().x_m, 23.0 - 0.6, 0.02);
-    // And when the wheels reverse it backs away from standstill, not at once at full speed
-    for (int k = 0; k < 20; ++k) rover.Step(-1.0, -1.0, 0.0025);
-    EXPECT_NEAR(rover.state().ground_speed_m_s, -6.9 * 0.05, 1e-9);
-    EXPECT_FALSE(rover.state().in_collision);
 }
 
 }  // namespace
