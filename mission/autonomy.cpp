@@ -953,8 +953,6 @@ RunRecord Autonomy::Record() const {
     r.loop_closures = static_cast<std::uint64_t>(slam_.loop_closures());
     r.replans = replans_;
     r.stalls = stalls_;
-    r.wheel_speeds_fused = ekf_.counters().wheel_updates;
-    r.wheel_slip_refused = ekf_.counters().wheel_slip_refused;
     if (options_.truth) r.true_samples = options_.truth->Samples();
     const estimation::slam::DrivabilityImage raster = slam_.DrivabilityRaster();
     if (!raster.image.empty()) {

@@ -85,10 +85,6 @@ struct RunRecord {
     std::uint64_t loop_closures = 0;
     std::uint64_t replans = 0;
     std::uint64_t stalls = 0;  // the rover was held and backed off
-    // Wheel odometry in the EKF: speeds fused, and speeds refused as slip because the
-    // accelerometer contradicted them (a rover held by a rock with its wheels turning).
-    std::uint64_t wheel_speeds_fused = 0;
-    std::uint64_t wheel_slip_refused = 0;
     std::string faults_ever;
     // More top-level members of report.json: (key, a JSON value as text), in
     // order (the raw recording's counters, what a replay played).

@@ -70,10 +70,7 @@ void Ekf::Reset(const Eigen::Isometry2d& pose, MonotonicTime t) {
     p_(kSpeed, kSpeed) = sq(params_.initial_speed_sigma_m_s);
     p_(kYawRate, kYawRate) = sq(params_.initial_yaw_rate_sigma_rad_s);
     p_(kBias, kBias) = sq(params_.initial_gyro_bias_sigma_rad_s);
-    p_(kAccelBias, kAccelBias) = sq(params_.initial_accel_bias_sigma_m_s2);
     roll_rad_ = pitch_rad_ = z_m_ = 0.0;
-    have_forward_accel_ = false;
-    forward_accel_m_s2_ = 0.0;
     time_ = t;
     initialized_ = true;
     have_rate_ = false;
@@ -89,15 +86,10 @@ void Ekf::PredictStep(double dt) {
     const double cp = std::cos(pitch_rad_);
     const double mid = x_[kYaw] + 0.5 * w * dt;
     const double c = std::cos(mid), s = std::sin(mid);
-    // The accelerometer drives the speed while its latest sample is fresh.
-    const bool accel_driven =
-        params_.use_accelerometer && have_forward_accel_ &&
-        ToSeconds(time_ - forward_accel_time_) <= params_.accel_max_age_s;
 
     x_[kX] += v * cp * c * dt;
     x_[kY] += v * cp * s * dt;
     x_[kYaw] += w * dt;
-    if (accel_driven) x_[kSpeed] += (forward_accel_m_s2_ - x_[kAccelBias]) * dt;
     z_m_ -= v * std::sin(pitch_rad_) * dt;
 
     // Roll and pitch from the body rates (ZYX Euler kinematics).
@@ -117,15 +109,12 @@ void Ekf::PredictStep(double dt) {
     f(kY, kSpeed) = cp * s * dt;
     f(kY, kYawRate) = v * cp * c * 0.5 * dt * dt;
     f(kYaw, kYawRate) = dt;
-    if (accel_driven) f(kSpeed, kAccelBias) = -dt;
 
     const auto sq = [](double a) { return a * a; };
     Covariance q = Covariance::Zero();
     q(kX, kX) = q(kY, kY) = sq(params_.position_noise_m_sqrt_s) * dt;
     q(kYaw, kYaw) = sq(params_.yaw_noise_rad_sqrt_s) * dt;
-    q(kSpeed, kSpeed) =
-        sq(accel_driven ? params_.accel_input_noise_m_s2 : params_.accel_noise_m_s2) * dt;
-    q(kAccelBias, kAccelBias) = sq(params_.accel_bias_walk_m_s2_sqrt_s) * dt;
+    q(kSpeed, kSpeed) = sq(params_.accel_noise_m_s2) * dt;
     q(kYawRate, kYawRate) = sq(params_.yaw_accel_noise_rad_s2) * dt;
     q(kBias, kBias) = sq(params_.gyro_bias_walk_rad_s_sqrt_s) * dt;
     p_ = f * p_ * f.transpose() + q;
@@ -200,15 +189,6 @@ void Ekf::UpdateWheelOdometry(double left_rad_s, double right_rad_s, MonotonicTi
         params_.wheel_speed_noise_m_s + params_.wheel_speed_noise_fraction * std::abs(v);
     const double sw =
         params_.wheel_yaw_rate_noise_rad_s + params_.wheel_yaw_rate_noise_fraction * std::abs(w);
-    const bool accel_driven = params_.use_accelerometer && have_forward_accel_ &&
-                              ToSeconds(time_ - forward_accel_time_) <= params_.accel_max_age_s;
-    if (accel_driven && params_.wheel_slip_gate_chi2 > 0.0 &&
-        nu(0) * nu(0) > params_.wheel_slip_gate_chi2 * (p_(kSpeed, kSpeed) + sv * sv)) {
-        // Slip: the wheels' yaw rate is no better than their speed, and the gyro has it.
-        ++counters_.wheel_slip_refused;
-        Record();
-        return;
-    }
     Eigen::Matrix2d r = Eigen::Matrix2d::Zero();
     r(0, 0) = sv * sv;
     r(1, 1) = sw * sw;
@@ -287,16 +267,6 @@ void Ekf::UpdateImu(const drivers::microstrain::ImuSample& sample) {
             pitch_rad_ += gain * Wrap(pitch - pitch_rad_);
         }
     }
-    if (sample.has_acceleration) {
-        // Forward acceleration: the specific force less the gravity the pitch puts on the
-        // axis (at rest on a slope f_x = -g sin(pitch), so this is zero), with the
-        // pitch just updated.
-        const double g = drivers::microstrain::kStandardGravity_m_s2;
-        forward_accel_m_s2_ = sample.acceleration_m_s2.x() + g * std::sin(pitch_rad_);
-        forward_accel_time_ = sample.receive_time;
-        have_forward_accel_ = true;
-        ++counters_.accel_updates;
-    }
     Record();
 }
 
@@ -366,7 +336,6 @@ EkfState Ekf::state() const {
     s.speed_m_s = x_[kSpeed];
     s.yaw_rate_rad_s = x_[kYawRate];
     s.gyro_bias_rad_s = x_[kBias];
-    s.accel_bias_m_s2 = x_[kAccelBias];
     s.roll_rad = roll_rad_;
     s.pitch_rad = pitch_rad_;
     s.z_m = z_m_;

@@ -6,24 +6,9 @@
 // no magnetometer: the IMU's yaw is ignored, the heading is integrated.
 //
 // State (odometry frame = the world frame SLAM corrects into; ROS axes):
-//   [x_m, y_m, yaw_rad, speed_m_s, yaw_rate_rad_s, gyro_bias_rad_s,
-//    accel_bias_m_s2]
-// propagated with constant yaw rate and, while the IMU reports acceleration,
-// the speed driven by the accelerometer's forward specific force less gravity
-// and its bias (without it: constant speed, unmodelled accelerations as white
-// process noise).
-//
-// Wheel slip. Wheel odometry measures the wheels, not the rover: a rover
-// pushing against a rock or sliding past one keeps its wheels turning at the
-// commanded speed while it stands, and a dead reckoning that believes them
-// runs ahead by metres in seconds (the `nsrrc` replay: 10 m of wheel travel in
-// a 10 s stall, with too few lidar returns round it for SLAM to hold the
-// pose). The accelerometer feels the stop: integrated, the deceleration at the
-// contact is the speed the rover lost, whatever the wheels say. So with the
-// accelerometer driving the speed, a wheel speed whose innovation fails a
-// chi-square gate (wheel_slip_gate_chi2) is slip and is not fused; the speed
-// uncertainty then grows with the accelerometer's, so the gate widens and a
-// lasting disagreement is taken back from the wheels in the end. Roll and pitch are kept outside the covariance by a
+//   [x_m, y_m, yaw_rad, speed_m_s, yaw_rate_rad_s, gyro_bias_rad_s]
+// propagated with constant speed and yaw rate (unmodelled accelerations as
+// white process noise). Roll and pitch are kept outside the covariance by a
 // complementary filter: integrated from the body rates, pulled towards the
 // measured attitude with a time constant (they do not feed back into the
 // planar state except through the slope factor cos(pitch) of the ground
@@ -71,17 +56,6 @@ struct EkfParams {
     double wheel_yaw_rate_noise_rad_s = 0.05;
     double wheel_yaw_rate_noise_fraction = 0.5;
     double gyro_noise_rad_s = 0.005;  // one 100 Hz sample (0.03 deg/s/sqrt(Hz) x sqrt(100 Hz))
-    // --- accelerometer-driven speed (wheel slip) ---
-    bool use_accelerometer = true;  // false: constant-speed model, every wheel speed fused
-    // Speed process noise while the accelerometer drives it: what the bias state does not
-    // take (vibration of the suspension at the IMU, attitude error in the gravity removal:
-    // 0.3 deg of pitch is 0.05 m/s^2).
-    double accel_input_noise_m_s2 = 0.1;
-    double accel_bias_walk_m_s2_sqrt_s = 2e-4;  // ~2e-5 g/sqrt(s), the 3DM-GX3 class
-    double accel_max_age_s = 0.05;  // an older acceleration no longer drives the speed
-    // Wheel speed innovation gate (chi-square, 1 dof): beyond it, the wheels slip.
-    // <= 0: no gate.
-    double wheel_slip_gate_chi2 = 9.0;
 
     // --- initial uncertainty ---
     double initial_position_sigma_m = 0.01;
@@ -89,7 +63,6 @@ struct EkfParams {
     double initial_speed_sigma_m_s = 0.5;
     double initial_yaw_rate_sigma_rad_s = 0.5;
     double initial_gyro_bias_sigma_rad_s = 0.005;
-    double initial_accel_bias_sigma_m_s2 = 0.05;  // ~5 mg
 
     // --- roll and pitch (complementary filter) ---
     // Time constants pulling the integrated attitude to the measured one: the
@@ -121,7 +94,6 @@ struct EkfState {
     double speed_m_s = 0.0;
     double yaw_rate_rad_s = 0.0;
     double gyro_bias_rad_s = 0.0;
-    double accel_bias_m_s2 = 0.0;  // forward axis
     double roll_rad = 0.0;
     double pitch_rad = 0.0;
     double z_m = 0.0;  // dead-reckoned from speed and pitch (drifts; deskew only)
@@ -139,8 +111,6 @@ const char* ToString(CorrectionResult result);
 struct EkfCounters {
     std::uint64_t predictions = 0;
     std::uint64_t wheel_updates = 0;
-    std::uint64_t wheel_slip_refused = 0;  // wheel speeds outside the slip gate: not fused
-    std::uint64_t accel_updates = 0;       // accelerations taken to drive the speed
     std::uint64_t gyro_updates = 0;
     std::uint64_t attitude_from_imu = 0;
     std::uint64_t attitude_from_accel = 0;
@@ -158,8 +128,7 @@ struct EkfCounters {
 class Ekf {
   public:
     static constexpr int kX = 0, kY = 1, kYaw = 2, kSpeed = 3, kYawRate = 4, kBias = 5;
-    static constexpr int kAccelBias = 6;
-    static constexpr int kStates = 7;
+    static constexpr int kStates = 6;
     using StateVector = Eigen::Matrix<double, kStates, 1>;
     using Covariance = Eigen::Matrix<double, kStates, kStates>;
 
@@ -176,8 +145,7 @@ class Ekf {
 
     // A sample in the rover frame (ImuMounting::ToRover). Uses the angular
     // rate (yaw rate, roll/pitch integration), the attitude (has_euler or
-    // has_orientation) or else the accelerometer for roll and pitch, and the
-    // forward acceleration to drive the speed (use_accelerometer). The
+    // has_orientation) or else the accelerometer for roll and pitch. The
     // sample's yaw (magnetometer) is never used. Time: receive_time.
     void UpdateImu(const drivers::microstrain::ImuSample& sample);
 
@@ -220,10 +188,6 @@ class Ekf {
     bool have_rate_ = false;
     bool have_attitude_ = false;
     Eigen::Vector3d body_rate_rad_s_ = Eigen::Vector3d::Zero();  // latest gyro, base frame
-    // Latest forward acceleration less gravity (base frame), held until the next sample.
-    double forward_accel_m_s2_ = 0.0;
-    MonotonicTime forward_accel_time_{};
-    bool have_forward_accel_ = false;
     PoseHistory history_;
     EkfCounters counters_;
 };
