@@ -175,6 +175,7 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
       << ",\n  \"deadline_misses\": " << s.deadline_misses << ",\n  \"keyframes\": " << r.keyframes
       << ",\n  \"loop_closures\": " << r.loop_closures << ",\n  \"replans\": " << r.replans
       << ",\n  \"stalls\": " << r.stalls
+      << ",\n  \"wheel_slip_revolutions\": " << r.wheel_slip_revolutions
       << ",\n  \"faults_ever\": " << JsonString(r.faults_ever);
     j << ",\n  \"collected\": [";
     for (std::size_t i = 0; i < r.collected.size(); ++i) {

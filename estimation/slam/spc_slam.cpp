@@ -16,6 +16,63 @@ Eigen::Matrix3d Information(double sigma_xy_m, double sigma_theta_rad) {
     return info;
 }
 
+CcIcpParams ScanOdometryIcp(const CcIcpParams& base, const ScanOdometryParams& p) {
+    CcIcpParams icp = base;
+    icp.class_constrained = false;  // raw points carry no ground adjacency
+    icp.height_gating = false;
+    icp.max_correspondence_initial_m = p.max_correspondence_initial_m;
+    icp.max_correspondence_final_m = p.max_correspondence_final_m;
+    icp.min_correspondences = p.min_correspondences;
+    return icp;
+}
+
+// The obstacle voxels of a scan as CC-ICP model points, each keeping the class the
+// local map gave it (a grid model would re-derive the classes at its own cell size).
+// Scan odometry works on the raw points of the obstacles below the vehicle height, in
+// 2-D: a ring crosses a vertical surface (trunk, rock, wall) on that surface's outline
+// wherever the rover is, but crosses a canopy, or the top of a slope, where its own
+// elevation meets it, so those points move with the rover. Voxels would do the same:
+// their grid is the rover's, and voxels of two scans 0.1 m apart registered to 0.047 m.
+constexpr float kScanOdometryMinRange_m = 1.0f;   // nearer: the rover's own wheels, dust
+constexpr float kScanOdometryMaxRange_m = 40.0f;  // farther: too sparse to pair point by point
+
+bool UsedByScanOdometry(const LabelledPoint& p) {
+    if (p.label != PointLabel::kNonDrivableObstacle) return false;
+    const float r2 = p.position_m.x() * p.position_m.x() + p.position_m.y() * p.position_m.y();
+    return r2 >= kScanOdometryMinRange_m * kScanOdometryMinRange_m &&
+           r2 <= kScanOdometryMaxRange_m * kScanOdometryMaxRange_m;
+}
+
+// Every k-th used point, at most max_points (k chosen from the count).
+template <class Emit>
+void SubsampleScanOdometryPoints(const LabelledCloud& cloud, int max_points, Emit&& emit) {
+    std::size_t used = 0;
+    for (const LabelledPoint& p : cloud.points) used += UsedByScanOdometry(p);
+    const std::size_t cap = static_cast<std::size_t>(std::max(1, max_points));
+    const std::size_t stride = used <= cap ? 1 : (used + cap - 1) / cap;
+    std::size_t k = 0;
+    for (const LabelledPoint& p : cloud.points) {
+        if (!UsedByScanOdometry(p)) continue;
+        if (k++ % stride == 0) emit(p);
+    }
+}
+
+void BuildScanOdometryModel(const LabelledCloud& cloud, int max_points, IcpModel* model) {
+    std::vector<ModelPoint> points;
+    SubsampleScanOdometryPoints(cloud, max_points, [&](const LabelledPoint& p) {
+        points.push_back({p.position_m.x(), p.position_m.y(), 0.0f, -1.0f});  // no height gate
+    });
+    model->Build(std::move(points), {});
+}
+
+std::vector<ScenePoint> ScanOdometryScene(const LabelledCloud& cloud, int max_points) {
+    std::vector<ScenePoint> scene;
+    SubsampleScanOdometryPoints(cloud, max_points, [&](const LabelledPoint& p) {
+        scene.push_back({p.position_m.x(), p.position_m.y(), 0.0f, Adjacency::kGroundAdjacent});
+    });
+    return scene;
+}
+
 }  // namespace
 
 SpcSlam::SpcSlam(const SpcSlamParams& params)
@@ -23,7 +80,8 @@ SpcSlam::SpcSlam(const SpcSlamParams& params)
       local_map_(params.local_map),
       global_map_(params.global_map),
       drivability_(params.global_map, params.drivability),
-      icp_(params.icp) {}
+      icp_(params.icp),
+      scan_icp_(ScanOdometryIcp(params.icp, params.scan_odometry)) {}
 
 std::vector<ScenePoint> SpcSlam::IcpScene(const ScanCloud& scan) const {
     return IcpScene(scan, params_.max_icp_points);
@@ -60,17 +118,22 @@ SlamStepResult SpcSlam::Process(const LabelledCloud& cloud, const Pose2& prior_o
     return result;
 }
 
-SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& prior_odom) {
+SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odom) {
     SlamStepResult result;
     ScanCloud scan = local_map_.Prepare(cloud);  // eq. 1-3
+    // From here on "odometry" is the wheels' odometry with the slip the lidar saw taken out.
+    const Pose2 prior_odom = CheckWheelSlip(cloud, raw_odom, &result);
     if (have_prior_) {
         const double step_m = Se2Distance(last_prior_, prior_odom);
         path_m_ += step_m;
-        path_since_accepted_m_ += step_m;
+        // The consistency bound's budget keeps the larger claim: what the odometry can
+        // have got wrong since the last accepted registration.
+        path_since_accepted_m_ += std::max(step_m, Se2Distance(last_raw_odom_, raw_odom));
         turn_since_accepted_rad_ +=
             std::abs(WrapAngle(prior_odom.theta_rad - last_prior_.theta_rad));
     }
     last_prior_ = prior_odom;
+    last_raw_odom_ = raw_odom;
     have_prior_ = true;
 
     const Pose2 prior_map = Se2Compose(correction_, prior_odom);
@@ -142,6 +205,60 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& prior_o
 
     RecordTrajectory(cloud, result);
     return result;
+}
+
+Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
+                              SlamStepResult* result) {
+    const ScanOdometryParams& p = params_.scan_odometry;
+    // The odometry ablation keeps the wheels' every step; with the prior in the map frame
+    // the caller's EKF owns the odometry.
+    if (!p.enabled || !params_.apply_registrations || params_.prior_in_map_frame) return raw_odom;
+    Pose2 odom = Se2Compose(slip_, raw_odom);
+    bool new_reference = !have_reference_;
+    if (have_reference_) {
+        const Pose2 wheels = Se2Between(reference_odom_, odom);  // motion since the reference
+        const std::vector<ScenePoint> scene = ScanOdometryScene(cloud, p.max_icp_points);
+        const CcIcpResult icp = scan_icp_.Register(reference_scan_, scene, wheels);
+        result->scan_odometry_correspondences = icp.correspondences;
+        result->scan_odometry_wheels_m = std::hypot(wheels.x_m, wheels.y_m);
+        if (!icp.valid || !(icp.rms_residual_m <= p.max_rms_residual_m)) {
+            new_reference = true;  // the reference is out of sight: the wheels stand
+        } else {
+            const Pose2& lidar = icp.transform;  // reference scan <- this scan
+            const double lidar_m = std::hypot(lidar.x_m, lidar.y_m);
+            result->scan_odometry_lidar_m = lidar_m;
+            const double disagreement_m =
+                std::hypot(lidar.x_m - wheels.x_m, lidar.y_m - wheels.y_m);
+            // Once the wheels slipped against this reference, every revolution is judged:
+            // a held rover's pose then stays put instead of creeping min_judged_motion_m.
+            const bool judged = reference_slipped_ ||
+                                std::max(lidar_m, result->scan_odometry_wheels_m) >=
+                                    p.min_judged_motion_m;
+            // Slip makes wheels claim motion that did not happen; a lidar that claims more
+            // than the wheels is more likely a wrong registration than a rover pushed along.
+            const bool shorter = lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m;
+            if (judged && shorter &&
+                disagreement_m > p.slip_tolerance_m +
+                                     p.slip_tolerance_fraction * result->scan_odometry_wheels_m) {
+                // The lidar's translation, the odometry's heading change (the gyro's).
+                const Pose2 corrected =
+                    Se2Compose(reference_odom_, Pose2{lidar.x_m, lidar.y_m, wheels.theta_rad});
+                slip_ = Se2Compose(corrected, Se2Inverse(raw_odom));
+                odom = corrected;
+                result->wheel_slip = true;
+                reference_slipped_ = true;
+                ++wheel_slip_revolutions_;
+            }
+            new_reference = lidar_m >= p.reference_spacing_m;
+        }
+    }
+    if (new_reference) {
+        BuildScanOdometryModel(cloud, p.max_model_points, &reference_scan_);
+        reference_odom_ = odom;
+        have_reference_ = !reference_scan_.empty();
+        reference_slipped_ = false;
+    }
+    return odom;
 }
 
 void SpcSlam::RecordTrajectory(const LabelledCloud& cloud, SlamStepResult& result) {

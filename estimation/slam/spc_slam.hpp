@@ -4,6 +4,8 @@
 //
 // Per revolution (Process, or MapScan then OptimiseIfPending):
 //  1. local map Lambda and ground adjacency of the obstacle points (eq. 1-3);
+//     the wheel-slip check against the previous revolution's scan
+//     (ScanOdometryParams), which may replace the odometry's step in the prior;
 //  2. CC-ICP of the scan against the global map's model clouds, from the EKF
 //     prior carried into the map frame by the current map<-odom correction;
 //  3. scores eq. 4-7 of the registered scan; the registration is accepted
@@ -67,8 +69,48 @@ struct KeyframeParams {
     double chain_sigma_theta_rad = 0.03;
 };
 
+// Wheel-slip check by lidar odometry. Each revolution's scan is registered
+// (2-D ICP, point to point, on the raw points of the obstacles lower than the
+// vehicle) against a reference scan, a recent revolution's,
+// from the wheel odometry's motion since it. Both scans share nearly every
+// obstacle, so this holds where the registration against the global map has
+// too few correspondences (open ground). When the two motions disagree by more
+// than slip_tolerance_m + slip_tolerance_fraction x the wheels' motion, and
+// the lidar's is not the longer (by more than slip_tolerance_m), the wheels
+// slipped (a rover pushing against a rock spins them at full speed:
+// 10 m of odometry in 10 s, none of it real), and the odometry takes the
+// lidar's translation with its own heading change (the gyro is not fooled by
+// slip); the difference is kept as a correction of the odometry from then on.
+// Otherwise the wheels' motion stands: lidar odometry only replaces a wheel
+// motion that is wrong, so its own small errors do not add up while the
+// wheels are right.
+//
+// Point-to-point ICP between scans taken close together is pulled towards no
+// motion where the firing azimuths, fixed in the rover frame, sample a surface
+// more coarsely than the motion: on simulated forest scans at 0.8 deg, 0.049 m
+// for a true 0.1 m; at the HDL-32E's 0.16 deg, within 0.01 m. So the motions
+// are judged only once one of them reaches min_judged_motion_m (or the wheels
+// already slipped against this reference), and the reference moves on to the
+// current scan once the lidar's motion since it reaches reference_spacing_m
+// (or its registration fails). A stalled rover keeps its reference: its pose
+// stays put however long it is held.
+struct ScanOdometryParams {
+    bool enabled = true;
+    int max_icp_points = 700;       // scene points (evenly subsampled)
+    int max_model_points = 6000;    // reference scan points (evenly subsampled)
+    int min_correspondences = 100;  // fewer: no check, a new reference (the wheels stand)
+    double max_rms_residual_m = 0.1;
+    double max_correspondence_initial_m = 0.5;  // a revolution's slip at 2 m/s is 0.2 m
+    double max_correspondence_final_m = 0.2;
+    double min_judged_motion_m = 0.2;
+    double reference_spacing_m = 0.6;
+    double slip_tolerance_m = 0.03;
+    double slip_tolerance_fraction = 0.1;
+};
+
 struct SpcSlamParams {
     LocalMapParams local_map;
+    ScanOdometryParams scan_odometry;
     GlobalMapParams global_map;
     DrivabilityParams drivability;
     CcIcpParams icp;
@@ -143,6 +185,13 @@ struct SlamStepResult {
     std::uint64_t map_revision = 0;
     CcIcpResult icp;    // residuals_m left empty
     ScanScores scores;  // of the registered scan against the global map
+    // Wheel-slip check (ScanOdometryParams): the wheels' and the lidar's motion since the
+    // reference scan (lidar < 0: no valid registration against it), and whether the
+    // odometry took the lidar's translation at this revolution.
+    double scan_odometry_wheels_m = 0.0;
+    double scan_odometry_lidar_m = -1.0;
+    int scan_odometry_correspondences = 0;
+    bool wheel_slip = false;
 };
 
 struct OptimisationResult {
@@ -162,7 +211,7 @@ class SpcSlam {
     SlamStepResult Process(const LabelledCloud& cloud, const Pose2& prior_odom);
 
     // Stage "global mapping": steps 1-5 above without the optimisation.
-    SlamStepResult MapScan(const LabelledCloud& cloud, const Pose2& prior_odom);
+    SlamStepResult MapScan(const LabelledCloud& cloud, const Pose2& raw_odom);
     // Stage "graph optimisation": optimise and regenerate when a loop closure
     // is pending (or `force`); ran = false otherwise.
     OptimisationResult OptimiseIfPending(bool force = false);
@@ -170,7 +219,8 @@ class SpcSlam {
 
     // Accessors.
     Pose2 pose() const { return pose_; }
-    Pose2 map_from_odom() const { return correction_; }
+    // map <- the caller's odometry frame (the slip correction included).
+    Pose2 map_from_odom() const { return Se2Compose(correction_, slip_); }
     std::uint64_t map_revision() const { return map_revision_; }
     const GlobalMap& global_map() const { return global_map_; }
     const DrivabilityMap& drivability_map() const { return drivability_; }
@@ -179,6 +229,8 @@ class SpcSlam {
     const PoseGraph& pose_graph() const { return graph_; }
     // The poses as estimated at each revolution.
     const std::vector<TrajectoryPoint>& trajectory() const { return trajectory_; }
+    // Revolutions whose odometry took the lidar's translation (wheel slip).
+    std::uint64_t wheel_slip_revolutions() const { return wheel_slip_revolutions_; }
     // The same poses re-expressed through their anchor keyframes' current
     // (optimised) poses.
     std::vector<Pose2> CorrectedTrajectory() const;
@@ -199,16 +251,28 @@ class SpcSlam {
     const ScanGridModel& ModelOf(Keyframe& keyframe);
     void Regenerate();
     void RecordTrajectory(const LabelledCloud& cloud, SlamStepResult& result);
+    // The wheel-slip check of ScanOdometryParams: the caller's odometry pose with the slip
+    // taken out; fills result's slip fields.
+    Pose2 CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
+                         SlamStepResult* result);
 
     SpcSlamParams params_;
     LocalMap local_map_;
     GlobalMap global_map_;
     DrivabilityMap drivability_;
     CcIcp icp_;
+    CcIcp scan_icp_;         // scan to reference scan (wheel-slip check)
+    IcpModel reference_scan_;  // its obstacle voxels, its own frame
+    Pose2 reference_odom_;     // its slip-corrected odometry pose
+    bool have_reference_ = false;
+    bool reference_slipped_ = false;  // a slip was seen against the current reference
+    Pose2 slip_;  // slip-corrected odometry <- the caller's odometry
+    std::uint64_t wheel_slip_revolutions_ = 0;
     PoseGraph graph_;
     std::vector<Keyframe> keyframes_;
     std::vector<TrajectoryPoint> trajectory_;
-    Pose2 correction_;  // map <- odom
+    Pose2 correction_;  // map <- slip-corrected odometry
+    Pose2 last_raw_odom_;
     Pose2 pose_;
     Pose2 last_prior_;
     bool have_prior_ = false;

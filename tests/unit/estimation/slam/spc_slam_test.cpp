@@ -184,6 +184,103 @@ TEST(SpcSlamSim, OdometryAloneKeepsThePriorAndClosesNoLoop) {
     EXPECT_GT(worst, 0.3) << "the drift is left uncorrected";
 }
 
+// The HDL-32E's azimuth step at 10 Hz: the check compares scans taken tenths of a metre
+// apart, which the default 0.8 deg samples too coarsely (see ScanOdometryParams).
+testing::ScanSimParams HdlAzimuths() {
+    testing::ScanSimParams p;
+    p.azimuth_step_deg = 0.16;
+    return p;
+}
+
+// A rover driven 2 m east at 1 m/s (0.1 m per revolution), then held by a rock for 4 s
+// while its wheels keep turning: the odometry claims 0.1 m per revolution throughout.
+struct StallRun {
+    double worst_error_m = 0.0;  // while held
+    std::uint64_t slip_revolutions = 0;
+    std::uint64_t slip_while_driving = 0;
+};
+StallRun DriveIntoAStall(const ScanOdometryParams& scan_odometry) {
+    const std::vector<Eigen::Vector2d> path = {{30.0, 40.0}, {34.0, 40.0}};
+    const hal::sim::World world = MakeForestWorld(21, 80.0, path, 3.0, 60);
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(9);
+    SpcSlamParams params;
+    params.scan_odometry = scan_odometry;
+    params.scores.epsilon_o = -1.0;  // no registration against the map is ever accepted
+    SpcSlam slam(params);
+    StallRun run;
+    Pose2 truth{30.0, 40.0, 0.05};
+    for (int i = 0; i < 60; ++i) {
+        const Pose2 odometry{30.0 + 0.1 * i * std::cos(0.05), 40.0 + 0.1 * i * std::sin(0.05),
+                             0.05};
+        if (i <= 20) truth = odometry;
+        const SlamStepResult r = slam.MapScan(
+            SimulateScan(caster, truth, static_cast<std::uint64_t>(i), rng, HdlAzimuths()), odometry);
+        if (i <= 20) run.slip_while_driving += r.wheel_slip;
+        if (i > 20) run.worst_error_m = std::max(run.worst_error_m, Se2Distance(r.pose, truth));
+    }
+    run.slip_revolutions = slam.wheel_slip_revolutions();
+    return run;
+}
+
+TEST(SpcSlamSim, AStalledRoverStaysPutWhileItsWheelsSpin) {
+    // Given the stall above, with nothing but the scan-to-scan check to tell
+    const StallRun checked = DriveIntoAStall(ScanOdometryParams{});
+    ScanOdometryParams off;
+    off.enabled = false;
+    const StallRun unchecked = DriveIntoAStall(off);
+    std::printf("stall: worst error %.3f m with the check (%llu slipping revolutions), %.3f m "
+                "without\n",
+                checked.worst_error_m, static_cast<unsigned long long>(checked.slip_revolutions),
+                unchecked.worst_error_m);
+    // Then the pose stays at the rock, where the odometry alone runs 3.9 m past it,
+    EXPECT_GT(unchecked.worst_error_m, 3.5);
+    EXPECT_LT(checked.worst_error_m, 0.25);
+    // the held revolutions were seen to slip, and none of the honest drive before it.
+    EXPECT_GE(checked.slip_revolutions, 20u);
+    EXPECT_EQ(checked.slip_while_driving, 0u);
+}
+
+TEST(SpcSlamSim, SlipTakesTheLidarStepAndHonestWheelsAreKept) {
+    // Given a curved drive at 0.15 m per revolution whose wheels report it
+    // exactly, then a stretch where they claim twice what the rover moves
+    // (spinning on a slope), with no registration against the map accepted
+    const std::vector<Eigen::Vector2d> path = {{20.0, 30.0}, {35.0, 38.0}, {45.0, 50.0}};
+    const hal::sim::World world = MakeForestWorld(22, 80.0, path, 3.0, 60);
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(10);
+    const std::vector<Pose2> truth = SamplePath(path, 0.15);
+    SpcSlamParams params;
+    params.scores.epsilon_o = -1.0;
+    SpcSlam slam(params);
+    Pose2 odometry = truth.front();
+    const std::size_t slip_from = truth.size() / 2, slip_to = slip_from + 40;
+    std::uint64_t slip_honest = 0, slip_slipping = 0;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        if (i > 0) {
+            const Pose2 step = Se2Between(truth[i - 1], truth[i]);
+            const double scale = i > slip_from && i <= slip_to ? 2.0 : 1.0;
+            odometry = Se2Compose(odometry, Pose2{scale * step.x_m, scale * step.y_m, step.theta_rad});
+        }
+        const SlamStepResult r =
+            slam.MapScan(SimulateScan(caster, truth[i], i, rng, HdlAzimuths()), odometry);
+        (i > slip_from && i <= slip_to ? slip_slipping : slip_honest) += r.wheel_slip;
+        worst = std::max(worst, Se2Distance(r.pose, truth[i]));
+    }
+    std::printf("%zu revolutions: %llu honest ones taken for slip, %llu of 40 slipping ones seen, "
+                "worst error %.3f m (the wheels alone: %.2f m)\n",
+                truth.size(), static_cast<unsigned long long>(slip_honest),
+                static_cast<unsigned long long>(slip_slipping), worst,
+                Se2Distance(odometry, truth.back()));
+    // Then no honest wheel step is overruled, the slipping ones are, and the pose
+    // ends near the truth where the wheels alone are 6 m off.
+    EXPECT_EQ(slip_honest, 0u);
+    EXPECT_GE(slip_slipping, 36u);
+    EXPECT_GT(Se2Distance(odometry, truth.back()), 5.0);
+    EXPECT_LT(worst, 0.5);
+}
+
 TEST(SpcSlamSim, PriorInTheMapFrameLeavesTheCorrectionToTheCaller) {
     // Given a straight drive whose prior is off by a growing offset, the caller
     // taking the registered pose as the next prior (an EKF the registrations correct)
