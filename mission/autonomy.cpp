@@ -294,15 +294,16 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
     // prior, and the scores that decided it (diagnoses map corrections the odometry cannot do).
     log_->Log(hal::LogLevel::kDebug, "slam",
               "t %.2f reg %s (icp %s, %d corr, rms %.3f m) step %.3f m %.4f rad, eq7 %.3f "
-              "eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f, wheels %.3f m lidar %.3f m "
-              "(%d corr)%s%s",
+              "eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f, since %.2f wheels %.3f m lidar "
+              "%.3f m (%d corr)%s%s",
               ToSeconds(cloud.stamp), r.registration_accepted ? "accepted" : "rejected",
               r.icp.valid ? "valid" : "invalid", r.icp.correspondences, r.icp.rms_residual_m,
               estimation::slam::Se2Distance(r.pose, r.prior_in_map),
               estimation::slam::WrapAngle(r.pose.theta_rad - r.prior_in_map.theta_rad),
               r.scores.registration_uncertainty, r.scores.map_uncertainty, r.prior_in_map.x_m,
               r.prior_in_map.y_m, r.prior_in_map.theta_rad, r.pose.x_m,
-              r.pose.y_m, r.pose.theta_rad, r.scan_odometry_wheels_m, r.scan_odometry_lidar_m,
+              r.pose.y_m, r.pose.theta_rad, ToSeconds(r.scan_odometry_reference_stamp),
+              r.scan_odometry_wheels_m, r.scan_odometry_lidar_m,
               r.scan_odometry_correspondences, r.wheel_slip ? ", slip" : "",
               r.keyframe_added ? ", keyframe" : "");
     if (slam_.params().prior_in_map_frame && r.registration_accepted) {

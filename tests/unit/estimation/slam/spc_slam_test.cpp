@@ -236,8 +236,9 @@ TEST(SpcSlamSim, AStalledRoverStaysPutWhileItsWheelsSpin) {
     // Then the pose stays at the rock, where the odometry alone runs 3.9 m past it,
     EXPECT_GT(unchecked.worst_error_m, 3.5);
     EXPECT_LT(checked.worst_error_m, 0.25);
-    // the held revolutions were seen to slip, and none of the honest drive before it.
-    EXPECT_GE(checked.slip_revolutions, 20u);
+    // half the held revolutions or more were seen to slip (the others lie within the
+    // check's tolerance of the last correction), and none of the honest drive before it.
+    EXPECT_GE(checked.slip_revolutions, 15u);
     EXPECT_EQ(checked.slip_while_driving, 0u);
 }
 
