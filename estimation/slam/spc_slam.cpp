@@ -73,42 +73,6 @@ std::vector<ScenePoint> ScanOdometryScene(const LabelledCloud& cloud, int max_po
     return scene;
 }
 
-// How well `pose` lays the scene onto the model: the scene points within fit_radius_m
-// of a model point, and the translation that lays the points within pair_radius_m
-// best at `pose`'s heading replaced by theta_rad (least squares, heading held).
-struct ScanFit {
-    int inliers = 0;
-    int pairs = 0;
-    double x_m = 0.0, y_m = 0.0;
-};
-ScanFit FitAt(const IcpModel& model, const std::vector<ScenePoint>& scene, const Pose2& pose,
-              double fit_radius_m, double pair_radius_m, double theta_rad) {
-    ScanFit fit;
-    const double c = std::cos(pose.theta_rad), s = std::sin(pose.theta_rad);
-    const double ch = std::cos(theta_rad), sh = std::sin(theta_rad);
-    const float fit2 = static_cast<float>(fit_radius_m * fit_radius_m);
-    const float pair2 = static_cast<float>(pair_radius_m * pair_radius_m);
-    double sx = 0.0, sy = 0.0;
-    for (const ScenePoint& q : scene) {
-        const float x = static_cast<float>(pose.x_m + c * q.x_m - s * q.y_m);
-        const float y = static_cast<float>(pose.y_m + s * q.x_m + c * q.y_m);
-        float d2 = 0.0f;
-        const int i = model.Nearest(q.adjacency, x, y, &d2);
-        if (i < 0) continue;
-        fit.inliers += d2 <= fit2;
-        if (d2 > pair2) continue;
-        const ModelPoint& m = model.points(q.adjacency)[static_cast<std::size_t>(i)];
-        sx += m.x_m - (ch * q.x_m - sh * q.y_m);
-        sy += m.y_m - (sh * q.x_m + ch * q.y_m);
-        ++fit.pairs;
-    }
-    if (fit.pairs > 0) {
-        fit.x_m = sx / fit.pairs;
-        fit.y_m = sy / fit.pairs;
-    }
-    return fit;
-}
-
 }  // namespace
 
 SpcSlam::SpcSlam(const SpcSlamParams& params)
@@ -263,34 +227,23 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
         } else {
             const Pose2& lidar = icp.transform;  // reference scan <- this scan
             const double lidar_m = std::hypot(lidar.x_m, lidar.y_m);
-            const double wheels_m = result->scan_odometry_wheels_m;
             result->scan_odometry_lidar_m = lidar_m;
-            // The lidar's translation at the odometry's heading change: the gyro is not
-            // fooled by slip, and a point-to-point rotation error about a scene 20 m away
-            // would move the translation by 20 m x that error.
-            const ScanFit at_lidar = FitAt(reference_scan_, scene, lidar, p.fit_radius_m,
-                                           p.max_correspondence_final_m, wheels.theta_rad);
-            const ScanFit at_wheels = FitAt(reference_scan_, scene, wheels, p.fit_radius_m,
-                                            p.max_correspondence_final_m, wheels.theta_rad);
-            const Pose2 corrected_step{at_lidar.x_m, at_lidar.y_m, wheels.theta_rad};
             const double disagreement_m =
-                std::hypot(corrected_step.x_m - wheels.x_m, corrected_step.y_m - wheels.y_m);
+                std::hypot(lidar.x_m - wheels.x_m, lidar.y_m - wheels.y_m);
             // Once the wheels slipped against this reference, every revolution is judged:
             // a held rover's pose then stays put instead of creeping min_judged_motion_m.
             const bool judged = reference_slipped_ ||
-                                std::max(lidar_m, wheels_m) >= p.min_judged_motion_m;
+                                std::max(lidar_m, result->scan_odometry_wheels_m) >=
+                                    p.min_judged_motion_m;
             // Slip makes wheels claim motion that did not happen; a lidar that claims more
             // than the wheels is more likely a wrong registration than a rover pushed along.
-            const bool shorter = std::hypot(corrected_step.x_m, corrected_step.y_m) <=
-                                 wheels_m + p.slip_tolerance_m;
-            // And the wheels' motion must lay the scan on the reference clearly worse: a
-            // disagreement in the pose alone can be the registration's own error.
-            const bool wheels_fit_worse =
-                at_lidar.pairs > 0 &&
-                at_wheels.inliers < p.max_inlier_ratio * static_cast<double>(at_lidar.inliers);
-            if (judged && shorter && wheels_fit_worse &&
-                disagreement_m > p.slip_tolerance_m + p.slip_tolerance_fraction * wheels_m) {
-                const Pose2 corrected = Se2Compose(reference_odom_, corrected_step);
+            const bool shorter = lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m;
+            if (judged && shorter &&
+                disagreement_m > p.slip_tolerance_m +
+                                     p.slip_tolerance_fraction * result->scan_odometry_wheels_m) {
+                // The lidar's translation, the odometry's heading change (the gyro's).
+                const Pose2 corrected =
+                    Se2Compose(reference_odom_, Pose2{lidar.x_m, lidar.y_m, wheels.theta_rad});
                 slip_ = Se2Compose(corrected, Se2Inverse(raw_odom));
                 odom = corrected;
                 result->wheel_slip = true;

@@ -75,9 +75,9 @@ struct KeyframeParams {
 // from the wheel odometry's motion since it. Both scans share nearly every
 // obstacle, so this holds where the registration against the global map has
 // too few correspondences (open ground). When the two motions disagree by more
-// than slip_tolerance_m + slip_tolerance_fraction x the wheels' motion, the
-// lidar's is not the longer (by more than slip_tolerance_m), and the wheels'
-// motion lays the scan on the reference clearly worse, the wheels slipped (a rover pushing against a rock spins them at full speed:
+// than slip_tolerance_m + slip_tolerance_fraction x the wheels' motion, and
+// the lidar's is not the longer (by more than slip_tolerance_m), the wheels
+// slipped (a rover pushing against a rock spins them at full speed:
 // 10 m of odometry in 10 s, none of it real), and the odometry takes the
 // lidar's translation with its own heading change (the gyro is not fooled by
 // slip); the difference is kept as a correction of the odometry from then on.
@@ -106,10 +106,6 @@ struct ScanOdometryParams {
     double reference_spacing_m = 0.6;
     double slip_tolerance_m = 0.03;
     double slip_tolerance_fraction = 0.1;
-    // Slip also needs the wheels' motion to lay fewer than max_inlier_ratio as many scene
-    // points within fit_radius_m of the reference as the lidar's does.
-    double fit_radius_m = 0.1;
-    double max_inlier_ratio = 0.8;
 };
 
 struct SpcSlamParams {
