@@ -85,7 +85,7 @@ struct RunRecord {
     std::uint64_t loop_closures = 0;
     std::uint64_t replans = 0;
     std::uint64_t stalls = 0;  // the rover was held and backed off
-    std::uint64_t wheel_slip_revolutions = 0;  // lidar revolutions whose prior took the lidar's step
+    std::uint64_t wheel_slip_revolutions = 0;  // revolutions whose odometry took the lidar's motion
     std::string faults_ever;
     // More top-level members of report.json: (key, a JSON value as text), in
     // order (the raw recording's counters, what a replay played).

@@ -26,8 +26,6 @@ CcIcpParams ScanOdometryIcp(const CcIcpParams& base, const ScanOdometryParams& p
     return icp;
 }
 
-// The obstacle voxels of a scan as CC-ICP model points, each keeping the class the
-// local map gave it (a grid model would re-derive the classes at its own cell size).
 // Scan odometry works on the raw points of the obstacles below the vehicle height, in
 // 2-D: a ring crosses a vertical surface (trunk, rock, wall) on that surface's outline
 // wherever the rover is, but crosses a canopy, or the top of a slope, where its own
@@ -36,39 +34,44 @@ CcIcpParams ScanOdometryIcp(const CcIcpParams& base, const ScanOdometryParams& p
 constexpr float kScanOdometryMinRange_m = 1.0f;   // nearer: the rover's own wheels, dust
 constexpr float kScanOdometryMaxRange_m = 40.0f;  // farther: too sparse to pair point by point
 
-bool UsedByScanOdometry(const LabelledPoint& p) {
-    if (p.label != PointLabel::kNonDrivableObstacle) return false;
-    const float r2 = p.position_m.x() * p.position_m.x() + p.position_m.y() * p.position_m.y();
-    return r2 >= kScanOdometryMinRange_m * kScanOdometryMinRange_m &&
-           r2 <= kScanOdometryMaxRange_m * kScanOdometryMaxRange_m;
-}
-
-// Every k-th used point, at most max_points (k chosen from the count).
-template <class Emit>
-void SubsampleScanOdometryPoints(const LabelledCloud& cloud, int max_points, Emit&& emit) {
-    std::size_t used = 0;
-    for (const LabelledPoint& p : cloud.points) used += UsedByScanOdometry(p);
-    const std::size_t cap = static_cast<std::size_t>(std::max(1, max_points));
-    const std::size_t stride = used <= cap ? 1 : (used + cap - 1) / cap;
-    std::size_t k = 0;
+// The points scan odometry uses, x-y in the levelled base frame, in cloud order.
+std::vector<Eigen::Vector2f> ScanOdometryPoints(const LabelledCloud& cloud) {
+    std::vector<Eigen::Vector2f> used;
+    used.reserve(cloud.points.size() / 4);
     for (const LabelledPoint& p : cloud.points) {
-        if (!UsedByScanOdometry(p)) continue;
-        if (k++ % stride == 0) emit(p);
+        if (p.label != PointLabel::kNonDrivableObstacle) continue;
+        const Eigen::Vector2f xy = p.position_m.head<2>();
+        const float r2 = xy.squaredNorm();
+        if (r2 >= kScanOdometryMinRange_m * kScanOdometryMinRange_m &&
+            r2 <= kScanOdometryMaxRange_m * kScanOdometryMaxRange_m) {
+            used.push_back(xy);
+        }
     }
+    return used;
 }
 
-void BuildScanOdometryModel(const LabelledCloud& cloud, int max_points, IcpModel* model) {
-    std::vector<ModelPoint> points;
-    SubsampleScanOdometryPoints(cloud, max_points, [&](const LabelledPoint& p) {
-        points.push_back({p.position_m.x(), p.position_m.y(), 0.0f, -1.0f});  // no height gate
+// Every k-th point, at most max_points (k chosen from the count).
+template <class Emit>
+void Subsample(const std::vector<Eigen::Vector2f>& points, int max_points, Emit&& emit) {
+    const std::size_t cap = static_cast<std::size_t>(std::max(1, max_points));
+    const std::size_t stride = points.size() <= cap ? 1 : (points.size() + cap - 1) / cap;
+    for (std::size_t k = 0; k < points.size(); k += stride) emit(points[k]);
+}
+
+void BuildScanOdometryModel(const std::vector<Eigen::Vector2f>& points, int max_points,
+                            IcpModel* model) {
+    std::vector<ModelPoint> model_points;
+    Subsample(points, max_points, [&](const Eigen::Vector2f& p) {
+        model_points.push_back({p.x(), p.y(), 0.0f, -1.0f});  // no height gate
     });
-    model->Build(std::move(points), {});
+    model->Build(std::move(model_points), {});
 }
 
-std::vector<ScenePoint> ScanOdometryScene(const LabelledCloud& cloud, int max_points) {
+std::vector<ScenePoint> ScanOdometryScene(const std::vector<Eigen::Vector2f>& points,
+                                          int max_points) {
     std::vector<ScenePoint> scene;
-    SubsampleScanOdometryPoints(cloud, max_points, [&](const LabelledPoint& p) {
-        scene.push_back({p.position_m.x(), p.position_m.y(), 0.0f, Adjacency::kGroundAdjacent});
+    Subsample(points, max_points, [&](const Eigen::Vector2f& p) {
+        scene.push_back({p.x(), p.y(), 0.0f, Adjacency::kGroundAdjacent});
     });
     return scene;
 }
@@ -214,10 +217,11 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
     // the caller's EKF owns the odometry.
     if (!p.enabled || !params_.apply_registrations || params_.prior_in_map_frame) return raw_odom;
     Pose2 odom = Se2Compose(slip_, raw_odom);
+    const std::vector<Eigen::Vector2f> points = ScanOdometryPoints(cloud);
     bool new_reference = !have_reference_;
     if (have_reference_) {
         const Pose2 wheels = Se2Between(reference_odom_, odom);  // motion since the reference
-        const std::vector<ScenePoint> scene = ScanOdometryScene(cloud, p.max_icp_points);
+        const std::vector<ScenePoint> scene = ScanOdometryScene(points, p.max_icp_points);
         const CcIcpResult icp = scan_icp_.Register(reference_scan_, scene, wheels);
         result->scan_odometry_correspondences = icp.correspondences;
         result->scan_odometry_wheels_m = std::hypot(wheels.x_m, wheels.y_m);
@@ -254,7 +258,7 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
         }
     }
     if (new_reference) {
-        BuildScanOdometryModel(cloud, p.max_model_points, &reference_scan_);
+        BuildScanOdometryModel(points, p.max_model_points, &reference_scan_);
         reference_odom_ = odom;
         reference_stamp_ = cloud.stamp;
         have_reference_ = !reference_scan_.empty();

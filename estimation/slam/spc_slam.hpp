@@ -4,8 +4,8 @@
 //
 // Per revolution (Process, or MapScan then OptimiseIfPending):
 //  1. local map Lambda and ground adjacency of the obstacle points (eq. 1-3);
-//     the wheel-slip check against the previous revolution's scan
-//     (ScanOdometryParams), which may replace the odometry's step in the prior;
+//     the wheel-slip check against a recent revolution's scan
+//     (ScanOdometryParams), which may correct the odometry the prior comes from;
 //  2. CC-ICP of the scan against the global map's model clouds, from the EKF
 //     prior carried into the map frame by the current map<-odom correction;
 //  3. scores eq. 4-7 of the registered scan; the registration is accepted
@@ -266,7 +266,7 @@ class SpcSlam {
     DrivabilityMap drivability_;
     CcIcp icp_;
     CcIcp scan_icp_;         // scan to reference scan (wheel-slip check)
-    IcpModel reference_scan_;  // its obstacle voxels, its own frame
+    IcpModel reference_scan_;  // its low obstacle points, 2-D, its own frame
     Pose2 reference_odom_;     // its slip-corrected odometry pose
     MonotonicTime reference_stamp_{};
     bool have_reference_ = false;
