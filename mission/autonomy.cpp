@@ -969,6 +969,15 @@ RunRecord Autonomy::Record() const {
         r.drivability = picture;
         r.drivability_resolution_m = raster.resolution_m;
         r.drivability_origin_m = Eigen::Vector2d(raster.origin_x_m, raster.origin_y_m);
+        if (!coverage_.empty()) {
+            // A true obstacle within 1 m: two map cells, more than the map's drift.
+            constexpr double kTrueObstacleMargin_m = 1.0;
+            const MapObstacleScore score =
+                coverage_.ScoreObstacles(raster.image == p.occupied_value, raster.resolution_m,
+                                         r.drivability_origin_m, kTrueObstacleMargin_m);
+            r.false_obstacle_m2 = score.false_obstacle_m2;
+            r.false_obstacle_pct = score.false_obstacle_pct;
+        }
     }
     return r;
 }

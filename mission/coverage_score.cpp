@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 namespace forager::mission {
 
 std::vector<Eigen::Vector2d> CameraGroundFootprint(
@@ -34,6 +36,32 @@ CoverageScore::CoverageScore(planning::OccupancyGrid free,
     camera_covered_ = cv::Mat::zeros(free_.free.size(), CV_8UC1);
     disc_covered_ = cv::Mat::zeros(free_.free.size(), CV_8UC1);
     free_cells_ = static_cast<std::size_t>(cv::countNonZero(free_.free));
+    cv::distanceTransform(free_.free, clearance_m_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    clearance_m_ *= free_.resolution_m;
+}
+
+MapObstacleScore CoverageScore::ScoreObstacles(const cv::Mat& occupied, double resolution_m,
+                                               const Eigen::Vector2d& origin_m,
+                                               double margin_m) const {
+    MapObstacleScore score;
+    if (free_cells_ == 0 || occupied.empty() || occupied.type() != CV_8UC1) return score;
+    // Sampled on the truth raster (finer than the map): each free truth cell
+    // under a map obstacle and clear of true obstacles counts its own area.
+    std::size_t false_cells = 0;
+    for (int row = 0; row < free_.free.rows; ++row) {
+        for (int col = 0; col < free_.free.cols; ++col) {
+            if (!(clearance_m_.at<float>(row, col) > margin_m)) continue;
+            const planning::Point p = free_.CellCentre(row, col);
+            const int mc = static_cast<int>(std::floor((p.x() - origin_m.x()) / resolution_m));
+            const int mr = static_cast<int>(std::floor((p.y() - origin_m.y()) / resolution_m));
+            if (mr < 0 || mc < 0 || mr >= occupied.rows || mc >= occupied.cols) continue;
+            if (occupied.at<std::uint8_t>(mr, mc) != 0) ++false_cells;
+        }
+    }
+    score.false_obstacle_m2 =
+        static_cast<double>(false_cells) * free_.resolution_m * free_.resolution_m;
+    score.false_obstacle_pct = Percent(false_cells);
+    return score;
 }
 
 void CoverageScore::Mark(cv::Mat* covered, std::size_t* count, const Eigen::Vector2d& p) {

@@ -30,6 +30,15 @@ std::vector<Eigen::Vector2d> CameraGroundFootprint(
     const std::vector<drivers::camera::CameraModel>& cameras, double max_range_m,
     double spacing_m);
 
+// The rover's obstacle cells against the truth: the true free area inside the
+// boundary that the rover's map holds as obstacle although no true obstacle
+// lies within a margin (mislabelled ground, which costs the planner sectors
+// and the rover detours).
+struct MapObstacleScore {
+    double false_obstacle_m2 = 0.0;
+    double false_obstacle_pct = 0.0;  // of the true free area
+};
+
 class CoverageScore {
   public:
     CoverageScore() = default;
@@ -39,6 +48,11 @@ class CoverageScore {
 
     // The rover's true pose (map frame) now: marks what is covered from it.
     void Observe(double x_m, double y_m, double yaw_rad);
+
+    // occupied: CV_8UC1 mask of the rover's map (non-zero = obstacle), row 0
+    // the lowest y, cell (0, 0) at origin_m.
+    MapObstacleScore ScoreObstacles(const cv::Mat& occupied, double resolution_m,
+                                    const Eigen::Vector2d& origin_m, double margin_m) const;
 
     double camera_pct() const { return Percent(camera_cells_); }
     double pitch_disc_pct() const { return Percent(disc_cells_); }
@@ -53,6 +67,7 @@ class CoverageScore {
     double pitch_m_ = 0.0;
     cv::Mat camera_covered_;  // CV_8UC1, the free grid's size
     cv::Mat disc_covered_;
+    cv::Mat clearance_m_;  // CV_32F: distance of each free cell to the nearest non-free one
     std::size_t free_cells_ = 0;
     std::size_t camera_cells_ = 0;
     std::size_t disc_cells_ = 0;

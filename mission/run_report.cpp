@@ -175,8 +175,12 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
       << ",\n  \"deadline_misses\": " << s.deadline_misses << ",\n  \"keyframes\": " << r.keyframes
       << ",\n  \"loop_closures\": " << r.loop_closures << ",\n  \"replans\": " << r.replans
       << ",\n  \"stalls\": " << r.stalls
-      << ",\n  \"wheel_slip_revolutions\": " << r.wheel_slip_revolutions
-      << ",\n  \"faults_ever\": " << JsonString(r.faults_ever);
+      << ",\n  \"wheel_slip_revolutions\": " << r.wheel_slip_revolutions;
+    if (r.false_obstacle_m2 >= 0.0) {
+        j << ",\n  \"false_obstacle_m2\": " << Num(r.false_obstacle_m2, 1)
+          << ",\n  \"false_obstacle_pct\": " << Num(r.false_obstacle_pct, 2);
+    }
+    j << ",\n  \"faults_ever\": " << JsonString(r.faults_ever);
     j << ",\n  \"collected\": [";
     for (std::size_t i = 0; i < r.collected.size(); ++i) {
         const CollectedSample& c = r.collected[i];

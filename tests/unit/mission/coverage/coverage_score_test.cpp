@@ -66,5 +66,25 @@ TEST(CoverageScore, CountsOnlyFreeCellsAndEachOnce) {
     EXPECT_DOUBLE_EQ(score.camera_pct(), 0.0) << "no camera, nothing seen";
 }
 
+TEST(CoverageScore, MapObstaclesOnTrueObstaclesAreRightAndOnOpenGroundFalse) {
+    // Given a 20 m field at 0.25 m with a true 2 m x 2 m rock at (4..6, 4..6) m
+    planning::OccupancyGrid truth = OpenField(20.0, 0.25);
+    truth.free(cv::Rect(16, 16, 8, 8)).setTo(0);
+    const CoverageScore score(truth, {}, 6.0);
+    // and the rover's 0.5 m map, origin (0, 0), holding the rock grown by one cell,
+    // and a 3 m x 1 m streak of obstacle cells on open ground at (12..15, 12..13) m
+    cv::Mat occupied = cv::Mat::zeros(40, 40, CV_8UC1);
+    occupied(cv::Rect(7, 7, 6, 6)).setTo(255);
+    occupied(cv::Rect(24, 24, 6, 2)).setTo(255);
+    // When scored with a 1 m margin round true obstacles
+    const MapObstacleScore s = score.ScoreObstacles(occupied, 0.5, {0.0, 0.0}, 1.0);
+    // Then only the streak is false: 3 m2 of the 396 m2 of free ground
+    EXPECT_NEAR(s.false_obstacle_m2, 3.0, 1e-9);
+    EXPECT_NEAR(s.false_obstacle_pct, 100.0 * 3.0 / 396.0, 1e-9);
+    // and a map shifted by half a kilometre overlaps nothing
+    EXPECT_DOUBLE_EQ(score.ScoreObstacles(occupied, 0.5, {500.0, 0.0}, 1.0).false_obstacle_m2,
+                     0.0);
+}
+
 }  // namespace
 }  // namespace forager::mission
