@@ -71,7 +71,11 @@ void DrivabilityMap::Integrate(const ScanCloud& scan, const Pose2& pose) {
         }
         return &cell;
     };
+    const double max_range2 = params_.max_obstacle_range_m * params_.max_obstacle_range_m;
     for (const ScanVoxel& v : scan.obstacles) {
+        if (static_cast<double>(v.x_m) * v.x_m + static_cast<double>(v.y_m) * v.y_m > max_range2) {
+            continue;
+        }
         DrivabilityCell* cell = touch(to_map(v));
         if (!cell) continue;
         std::uint16_t& hits = v.label == PointLabel::kNonDrivableObstacle ? cell->scan_obstacle_hits

@@ -31,6 +31,14 @@ const char* ToString(Drivability d);
 
 struct DrivabilityParams {
     OccupancyParams occupancy;  // log_odds_integrate is the occupied threshold here
+    // Obstacle voxels farther than this from the rover mark no cell (ground
+    // voxels still clear cells at any range), as a ROS costmap's obstacle_range.
+    // Far out the ground model extrapolates across the wide gaps between the
+    // upper lasers' rings: on nsrrc's gentle terrain (slopes under 0.1 rad) it
+    // called no terrain point an obstacle within 25 m, 0.4 % at 25-30 m and
+    // 8-26 % at 30-50 m, and each such revolution drew arcs of obstacle cells
+    // across open ground. The rover comes closer to whatever it has to avoid.
+    double max_obstacle_range_m = 25.0;
     // Grey values of the raster (map_server, negate 0: p = (255 - v) / 255).
     // Overhang is light grey and below free_thresh, so map_server reads it as
     // free, which it is for driving.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <string>
 
@@ -284,6 +285,43 @@ TEST(DrivabilityMap, NonDrivableOverhangFreeUnknown) {
     EXPECT_EQ(map.StateAt(1.25, 0.25), Drivability::kOverhang);
     EXPECT_EQ(map.StateAt(0.25, 1.25), Drivability::kUnknown);
     EXPECT_EQ(map.StateAt(500.0, 500.0), Drivability::kUnknown);
+}
+
+TEST(DrivabilityMap, FarObstaclesMarkNothingWhileFarGroundStillClears) {
+    // Given a rover at (10, 0) facing +y, and a scan with an obstacle 20 m ahead and one
+    // 30 m ahead (beyond max_obstacle_range_m), and ground 40 m ahead
+    DrivabilityMap map;
+    ASSERT_DOUBLE_EQ(map.params().max_obstacle_range_m, 25.0);
+    ScanCloud scan;
+    ScanVoxel v;
+    v.count = 3;
+    v.label = PointLabel::kNonDrivableObstacle;
+    v.x_m = 20.0f;
+    scan.obstacles.push_back(v);
+    v.x_m = 30.0f;
+    scan.obstacles.push_back(v);
+    v.label = PointLabel::kGround;
+    v.x_m = 40.0f;
+    scan.ground.push_back(v);
+    const Pose2 pose{10.0, 0.0, 0.5 * std::numbers::pi};
+    map.Integrate(scan, pose);
+    // Then the near obstacle is marked, the far one is not, and the far ground is free
+    EXPECT_EQ(map.StateAt(10.25, 20.25), Drivability::kOccupied);
+    EXPECT_EQ(map.StateAt(10.25, 30.25), Drivability::kUnknown);
+    EXPECT_EQ(map.StateAt(10.25, 40.25), Drivability::kFree);
+    // and a false obstacle the rover once marked is cleared by ground seen from afar
+    ScanCloud near;
+    v.label = PointLabel::kNonDrivableObstacle;
+    v.x_m = 5.0f;
+    near.obstacles.push_back(v);
+    map.Integrate(near, {10.0, 25.0, 0.5 * std::numbers::pi});  // marks (10, 30)
+    ASSERT_EQ(map.StateAt(10.25, 30.25), Drivability::kOccupied);
+    ScanCloud far_ground;
+    v.label = PointLabel::kGround;
+    v.x_m = 30.0f;
+    far_ground.ground.push_back(v);
+    for (int k = 0; k < 4; ++k) map.Integrate(far_ground, pose);
+    EXPECT_EQ(map.StateAt(10.25, 30.25), Drivability::kFree);
 }
 
 TEST(DrivabilityMap, PgmAndYamlFollowTheMapServerConvention) {
