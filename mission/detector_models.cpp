@@ -1,6 +1,7 @@
 #include "mission/detector_models.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -184,7 +185,37 @@ std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& 
         *error = (folder / "labels.csv").string() + ": no valid row";
         return std::nullopt;
     }
+    // views.csv is optional (real images have none); a bad row loses only its pitch.
+    if (std::filesystem::exists(folder / "views.csv")) {
+        std::string views;
+        if (!ReadFile(folder / "views.csv", kMaxLabelsBytes, &views, error)) return std::nullopt;
+        std::istringstream view_lines(views);
+        header = true;
+        while (std::getline(view_lines, line)) {
+            if (header) {
+                header = false;
+                if (line.rfind("file,", 0) == 0) continue;
+            }
+            if (line.empty() || line == "\r") continue;
+            const auto f = SplitCsv(line);
+            double pitch = 0.0;
+            const auto it = f.size() == 2 ? index.find(f[0]) : index.end();
+            if (it == index.end() || !ParseNumber(f[1], &pitch) || !std::isfinite(pitch) ||
+                std::abs(pitch) > 1.6) {
+                ++dataset.skipped_view_rows;
+                continue;
+            }
+            dataset.images[it->second].camera_pitch_rad = pitch;
+        }
+    }
     return dataset;
+}
+
+drivers::camera::CameraModel CameraModelOfImage(const CameraSection& camera,
+                                                const LabelledImage& image) {
+    CameraSection pitched = camera;
+    if (image.camera_pitch_rad) pitched.mount.pitch_rad = *image.camera_pitch_rad;
+    return CameraModelFromConfig(pitched);
 }
 
 }  // namespace forager::mission

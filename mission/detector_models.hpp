@@ -41,17 +41,28 @@ struct LabelledImage {
     std::string environment;  // green_grass | sand | patchy_brown_grass | ...
     perception::DetectionClass folder_class = perception::DetectionClass::kBackground;
     std::vector<perception::LabelledObject> objects;  // empty for a background image
+    // The camera's pitch for this image when the data set says (views.csv:
+    // file,camera_pitch_rad; the simulator's export pitches each view), else
+    // the configured mount's.
+    std::optional<double> camera_pitch_rad;
 };
 
 struct LabelledDataset {
     std::filesystem::path folder;
     std::vector<LabelledImage> images;  // in labels.csv order of first appearance
     int skipped_rows = 0;               // malformed rows, not used
+    int skipped_view_rows = 0;          // malformed or unknown-file views.csv rows
 };
 
-// Reads <folder>/labels.csv. Fails (nullopt, reason) when the file is missing
-// or has no valid row; malformed rows are counted and skipped.
+// Reads <folder>/labels.csv and, when present, <folder>/views.csv. Fails
+// (nullopt, reason) when labels.csv is missing or has no valid row; malformed
+// rows of either are counted and skipped.
 std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& folder,
                                                    std::string* error);
+
+// The camera an image of a data set was taken with: the configured camera,
+// pitched as the image's view says when it says.
+drivers::camera::CameraModel CameraModelOfImage(const CameraSection& camera,
+                                                const LabelledImage& image);
 
 }  // namespace forager::mission

@@ -9,6 +9,8 @@
 
 #include "mission/args.hpp"
 #include "mission/cli.hpp"
+#include "mission/config/config_schema.hpp"
+#include "mission/config/rover_config.hpp"
 #include "mission/detector_models.hpp"
 
 namespace forager::mission {
@@ -20,7 +22,11 @@ std::string TrainDetectorHelp() {
            "options:\n"
            "  -o, --out DIR              where presence.yaml and classifier.yaml are written\n"
            "  --exclude-environment ENV  leave this environment's images out (repeatable)\n"
-           "  --width-px W --height-px H camera resolution images are scaled to (default 640x480)\n";
+           "  --width-px W --height-px H camera resolution images are scaled to (default 640x480)\n"
+           "  --config FILE              camera model (cameras.camera_0) the images were taken\n"
+           "                             with (default: config/rover.yaml); the pitch of each\n"
+           "                             image from DATASET_DIR/views.csv when it is there\n"
+           "  --set KEY=VALUE            override one configuration value (repeatable)\n";
 }
 
 int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
@@ -31,8 +37,12 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
     std::filesystem::path dataset_dir, out_dir;
     std::vector<std::string> excluded;
     cv::Size size(640, 480);
+    RoverConfig config;
+    ConfigSchema schema;
+    BindRoverConfig(&config, &schema);
     try {
-        const Args args(argv, {}, {"out", "exclude-environment", "width-px", "height-px"});
+        const Args args(argv, {},
+                        {"out", "exclude-environment", "width-px", "height-px", "config", "set"});
         if (args.positional().size() != 1) throw UsageError("give exactly one DATASET_DIR");
         dataset_dir = args.positional().front();
         if (!args.Value("out")) throw UsageError("no output folder given (-o DIR)");
@@ -40,11 +50,22 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
         excluded = args.Values("exclude-environment");
         size.width = static_cast<int>(args.Integer("width-px", 16, 8192).value_or(640));
         size.height = static_cast<int>(args.Integer("height-px", 16, 8192).value_or(480));
+        const std::string config_path = args.Value("config").value_or(FindRoverConfigFile());
+        if (!config_path.empty()) schema.ApplyFile(config_path);
+        schema.ApplyOverrides(args.Values("set"));
     } catch (const UsageError& e) {
         std::fprintf(stderr,
                      "forager train-detector: %s\n\nusage: forager train-detector DATASET_DIR -o "
                      "DIR\n%s",
                      e.what(), TrainDetectorHelp().c_str());
+        return kExitUsage;
+    } catch (const ConfigError& e) {
+        std::fprintf(stderr, "forager train-detector: configuration error:\n%s\n", e.what());
+        return kExitUsage;
+    }
+    const CameraSection& camera_config = config.cameras[0];
+    if (!CameraModelFromConfig(camera_config).Valid()) {
+        std::fprintf(stderr, "forager train-detector: camera_0 has an invalid camera model\n");
         return kExitUsage;
     }
     std::string error;
@@ -80,7 +101,7 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
             cv::resize(bgr, scaled, size, 0, 0, cv::INTER_AREA);
             bgr = scaled;
         }
-        trainer.AddImage(bgr, objects);
+        trainer.AddImage(bgr, objects, CameraModelOfImage(camera_config, image));
         ++used;
     }
     if (unreadable > 0) {
@@ -97,8 +118,13 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
         std::fprintf(stderr, "forager train-detector: %s\n", error.c_str());
         return kExitFailure;
     }
+    int pitched = 0;
+    for (const auto& image : dataset->images) pitched += image.camera_pitch_rad ? 1 : 0;
     std::printf("images: %d (%d with samples), labels.csv rows skipped: %d\n", used,
                 report.object_images, dataset->skipped_rows);
+    std::printf("camera pitch from views.csv for %d of %zu images (rows skipped: %d), the "
+                "configured mount's for the rest\n",
+                pitched, dataset->images.size(), dataset->skipped_view_rows);
     std::printf("presence detection: %d principal components\n", report.presence_components);
     std::printf("localization: %d candidates, %d on samples, %d ignored, %d samples missed\n",
                 report.candidates, report.matched_candidates, report.ignored_candidates,

@@ -6,10 +6,11 @@
 
 namespace forager::perception {
 
-void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
-            const Eigen::Vector2d& pixel, double ground_z_m, double max_ground_distance_m,
-            Detection* detection) {
-    const auto& in = camera.intrinsics();
+namespace {
+
+// A pixel of a frame_size frame in the camera model's own image size.
+Eigen::Vector2d ToModelPixel(const drivers::camera::Intrinsics& in, const cv::Size& frame_size,
+                             const Eigen::Vector2d& pixel) {
     Eigen::Vector2d p = pixel;
     if (frame_size.width > 0 && frame_size.height > 0 &&
         (frame_size.width != in.width_px || frame_size.height != in.height_px)) {
@@ -17,6 +18,29 @@ void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_si
         p.x() = (pixel.x() + 0.5) * in.width_px / frame_size.width - 0.5;
         p.y() = (pixel.y() + 0.5) * in.height_px / frame_size.height - 0.5;
     }
+    return p;
+}
+
+}  // namespace
+
+double MetresPerPixel(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
+                      const Eigen::Vector2d& pixel, double ground_z_m,
+                      double max_ground_distance_m) {
+    const auto& in = camera.intrinsics();
+    const Eigen::Vector2d p = ToModelPixel(in, frame_size, pixel);
+    const auto hit = camera.GroundIntersection(p, ground_z_m, max_ground_distance_m);
+    const double distance_m = hit ? hit->distance_m : max_ground_distance_m;
+    // A frame pixel spans width_px / frame width model pixels.
+    const double scale = frame_size.width > 0 ? static_cast<double>(in.width_px) / frame_size.width
+                                              : 1.0;
+    return distance_m * scale / std::max(in.fx_px, 1e-9);
+}
+
+void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
+            const Eigen::Vector2d& pixel, double ground_z_m, double max_ground_distance_m,
+            Detection* detection) {
+    const auto& in = camera.intrinsics();
+    const Eigen::Vector2d p = ToModelPixel(in, frame_size, pixel);
     detection->bearing_rad = camera.BearingRad(p).value_or(std::numeric_limits<double>::quiet_NaN());
     const auto hit = camera.GroundIntersection(p, ground_z_m, max_ground_distance_m);
     if (hit) {
@@ -75,7 +99,10 @@ void DetectionCascade::Detect(const cv::Mat& bgr, int camera_index,
         if (!t.presence.present) return;  // a background frame ends here
     }
     localizer_.Localize(bgr, saliency_, &t.candidates);
-    for (const auto& candidate : t.candidates) {
+    for (auto& candidate : t.candidates) {
+        candidate.metres_per_px =
+            MetresPerPixel(camera, bgr.size(), {candidate.centre_x_px, candidate.centre_y_px},
+                           params_.ground_z_m, params_.max_ground_distance_m);
         const ClassProbabilities p = Classify(candidate);
         t.probabilities.push_back(p);
         if (p.best == DetectionClass::kBackground || p.best_probability < params_.min_probability) {
@@ -125,7 +152,8 @@ DetectorTrainer::DetectorTrainer(const DetectorTrainingParams& params)
       saliency_computer_(params.cascade.saliency_method, params.cascade.saliency),
       localizer_(params.cascade.localization) {}
 
-void DetectorTrainer::AddImage(const cv::Mat& bgr, const std::vector<LabelledObject>& objects) {
+void DetectorTrainer::AddImage(const cv::Mat& bgr, const std::vector<LabelledObject>& objects,
+                               const drivers::camera::CameraModel& camera) {
     if (bgr.empty() || bgr.type() != CV_8UC3) return;
     saliency_computer_.Compute(bgr, saliency_);
     if (saliency_.empty()) return;
@@ -138,7 +166,10 @@ void DetectorTrainer::AddImage(const cv::Mat& bgr, const std::vector<LabelledObj
 
     localizer_.Localize(bgr, saliency_, &candidates_);
     std::vector<bool> found(objects.size(), false);
-    for (const auto& c : candidates_) {
+    for (auto& c : candidates_) {
+        c.metres_per_px = MetresPerPixel(camera, bgr.size(), {c.centre_x_px, c.centre_y_px},
+                                         params_.cascade.ground_z_m,
+                                         params_.cascade.max_ground_distance_m);
         ++report_.candidates;
         const auto label = CandidateLabel(c, objects);
         if (!label) {

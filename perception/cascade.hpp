@@ -95,6 +95,14 @@ void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_si
             const Eigen::Vector2d& pixel, double ground_z_m, double max_ground_distance_m,
             Detection* detection);
 
+// Metres per pixel at `pixel` (in a frame of frame_size): the distance along
+// its ray to the plane z = ground_z_m over the focal length, so that a blob's
+// size in pixels times it is its size in metres. A ray that misses the ground
+// within max_ground_distance_m (at or above the horizon) counts at that distance.
+double MetresPerPixel(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
+                      const Eigen::Vector2d& pixel, double ground_z_m,
+                      double max_ground_distance_m);
+
 // A labelled sample in a training image (the data set's labels.csv row).
 struct LabelledObject {
     DetectionClass label = DetectionClass::kHook;
@@ -139,8 +147,10 @@ class DetectorTrainer {
   public:
     explicit DetectorTrainer(const DetectorTrainingParams& params = {});
 
-    // One labelled image (BGR); `objects` empty for a background image.
-    void AddImage(const cv::Mat& bgr, const std::vector<LabelledObject>& objects);
+    // One labelled image (BGR); `objects` empty for a background image;
+    // `camera` the one it was taken with (the classifier's sizes in metres).
+    void AddImage(const cv::Mat& bgr, const std::vector<LabelledObject>& objects,
+                  const drivers::camera::CameraModel& camera);
 
     // Trains both models; nullopt with the reason in *error when either cannot be trained.
     std::optional<DetectorModels> Train(std::string* error, DetectorTrainingReport* report = nullptr);

@@ -16,6 +16,7 @@ std::array<double, kShapeFeatureCount> ShapeMetadata(const BlobShape& s) {
     f[static_cast<int>(ShapeFeature::kMajorAxisLength)] = s.major_axis_px;
     f[static_cast<int>(ShapeFeature::kExtent)] = s.extent;
     f[static_cast<int>(ShapeFeature::kVerticalSpread)] = s.vertical_spread;
+    f[static_cast<int>(ShapeFeature::kLumaSpread)] = s.luma_spread;
     return f;
 }
 
@@ -82,7 +83,11 @@ void ComputeFeatures(const BlobCandidate& candidate, const FeatureParams& params
             for (int i = 0; i < 2 * bins; ++i) (*features)[static_cast<std::size_t>(i)] *= inv;
         }
     }
-    const auto shape = ShapeMetadata(candidate.shape);
+    auto shape = ShapeMetadata(candidate.shape);
+    shape[static_cast<std::size_t>(ShapeFeature::kLengthMetres)] =
+        candidate.shape.major_axis_px * candidate.metres_per_px;
+    shape[static_cast<std::size_t>(ShapeFeature::kWidthMetres)] =
+        candidate.shape.minor_axis_px * candidate.metres_per_px;
     for (int i = 0; i < kShapeFeatureCount; ++i) {
         (*features)[static_cast<std::size_t>(2 * bins + i)] =
             static_cast<float>(shape[static_cast<std::size_t>(i)]);

@@ -1,12 +1,13 @@
 #pragma once
 // Features of a candidate blob for the classifier (the paper's section 3.2.3):
 // separate Cb and Cr histograms of the blob's pixels and the paper's seven shape
-// metadata features and one of ours, concatenated (early fusion).
+// metadata features and four of ours, concatenated (early fusion).
 //
 // Raw layout (RawFeatures), before the classifier's normalisation:
 //   [0, bins)            Cb histogram, counts / pixel count (sums to 1)
 //   [bins, 2 bins)       Cr histogram, likewise
-//   [2 bins, 2 bins + 8) shape metadata, in ShapeFeature order, raw units
+//   [2 bins, 2 bins + kShapeFeatureCount) shape metadata, in ShapeFeature
+//                        order, raw units
 // Pure computation; no I/O.
 
 #include <array>
@@ -30,8 +31,19 @@ enum class ShapeFeature : int {
     // cascade's misses taken for background (bench-perception.json,
     // cascade.*.missed.background), and flowers its hook false positives.
     kVerticalSpread = 7,
+    // Ours (BlobShape::luma_spread): shading, which a solid has and a petal not.
+    kLumaSpread = 8,
+    // Ours: the fitted ellipse's major and minor axes in metres (pixels times
+    // BlobCandidate::metres_per_px, from the camera model): the samples'
+    // sizes are known and a flower's or a sand patch's differ, while a size
+    // in pixels varies eightfold over the 1-8 m the cameras see samples at.
+    // With kLumaSpread, held-out cascade with presence detection at the
+    // paper's 95 % PCA variance: precision / recall 0.946 / 0.766 -> 0.964 /
+    // 0.780.
+    kLengthMetres = 9,
+    kWidthMetres = 10,
 };
-inline constexpr int kShapeFeatureCount = 8;
+inline constexpr int kShapeFeatureCount = 11;
 
 struct FeatureParams {
     // Per channel, over 0..255. The paper leaves the count open; 32 (with soft

@@ -16,8 +16,9 @@ namespace forager::perception {
 namespace {
 
 constexpr const char* kFormatName = "forager-sample-classifier";
-// 2: eight shape features (the paper's seven and vertical spread); 1 had seven.
-constexpr int kFormatVersion = 2;
+// 3: eleven shape features (the paper's seven, vertical spread, luma spread,
+// length and width in metres); 2 had eight, 1 seven.
+constexpr int kFormatVersion = 3;
 
 // A trained one-vs-one SVM in the stored form.
 struct OvoModel {

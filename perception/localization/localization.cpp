@@ -60,7 +60,10 @@ BlobShape MeasureBlob(const cv::Mat& mask, const cv::Mat& luma) {
         s.extent = std::min(1.0, s.area_px / static_cast<double>(box.area()));
     }
     if (!luma.empty() && luma.size() == mask.size() && luma.type() == CV_8UC1) {
-        s.albedo = cv::mean(luma, mask)[0] / 255.0;
+        cv::Scalar mean, deviation;
+        cv::meanStdDev(luma, mean, deviation, mask);
+        s.albedo = mean[0] / 255.0;
+        s.luma_spread = deviation[0] / 255.0;
     }
     return s;
 }

@@ -96,6 +96,9 @@ struct BlobShape {
     // upright stroke such as a standing hook, under 0.5 for a flat flower
     // seen from above at a slant.
     double vertical_spread = 0.5;
+    // Ours: standard deviation of the blob's luma / 255, the shading across
+    // a solid (a stone, a standing hook) against a flat petal's single tone.
+    double luma_spread = 0.0;
 };
 
 struct BlobCandidate {
@@ -110,6 +113,10 @@ struct BlobCandidate {
     cv::Rect roi;
     cv::Mat ycrcb;
     cv::Mat mask;
+    // Ground sample distance at the blob's centre, metres per pixel, from the
+    // camera model (MetresPerPixel in cascade.hpp); the localizer leaves it 0,
+    // whoever knows the camera sets it before classification.
+    double metres_per_px = 0.0;
 };
 
 class Localizer {
@@ -161,5 +168,6 @@ class Localizer {
 // Properties of a mask (CV_8UC1, non-zero inside) with the luma channel of the
 // same region (CV_8UC1), for blobs from any source (tests, training).
 BlobShape MeasureBlob(const cv::Mat& mask, const cv::Mat& luma);
+
 
 }  // namespace forager::perception

@@ -21,7 +21,12 @@ namespace forager::perception {
 inline constexpr int kSaliencyHistogramBins = 256;  // m in the paper
 
 struct PresenceParams {
-    double retained_variance = 0.95;  // share of the PCA variance kept (picks d)
+    // Share of the PCA variance kept (picks d). The paper keeps 95 %; of the
+    // log histogram (below) that drops components that tell a sample on an
+    // unseen ground: the held-out cascade with presence detection had recall
+    // 0.780 at 95 %, 0.790 at 99 % and 0.803 at 99.5 %, precision 0.964,
+    // 0.962 and 0.961 (bench-perception.json, cascade.pd.*, one classifier).
+    double retained_variance = 0.995;
     double prior_present = 0.5;       // P(Omega_w); P(Omega_w-bar) = 1 - P(Omega_w)
     // Added to each class covariance's diagonal, times the mean variance of the
     // projected training data: keeps Sigma_i invertible when a class is tight

@@ -97,8 +97,9 @@ std::string ImageName(int index) {
 
 class Exporter {
   public:
-    Exporter(const DatasetExportOptions& options, std::ofstream* labels, DatasetExportSummary* summary)
-        : o_(options), labels_(labels), summary_(summary) {}
+    Exporter(const DatasetExportOptions& options, std::ofstream* labels, std::ofstream* views,
+             DatasetExportSummary* summary)
+        : o_(options), labels_(labels), views_(views), summary_(summary) {}
 
     Status ExportEnvironment(Environment env, std::uint64_t env_seed) {
         const std::filesystem::path env_dir = std::filesystem::path(o_.output_dir) / ToString(env);
@@ -197,6 +198,7 @@ class Exporter {
                 continue;
             }
             if (Status s = Save(path, &frame); !s) return s;
+            View(path, pitch);
             for (const VisibleObject& vis : truth.objects) {
                 if (vis.kind != ObjectKind::kSample) continue;
                 Row(path, env, DatasetClassName(vis.sample_class), vis);
@@ -229,6 +231,7 @@ class Exporter {
                 continue;
             }
             if (Status s = Save(path, &frame); !s) return s;
+            View(path, pitch);
             VisibleObject none;
             none.x_min = none.y_min = none.x_max = none.y_max = -1;
             none.centroid_x_px = none.centroid_y_px = -1.0;
@@ -248,6 +251,15 @@ class Exporter {
         return Status::Ok();
     }
 
+    // The camera's pitch of one image: it is chosen per view, and the camera
+    // model of the image (ground range, metres per pixel) needs it.
+    void View(const std::filesystem::path& path, double pitch_rad) {
+        char pitch[32];
+        std::snprintf(pitch, sizeof pitch, "%.6f", pitch_rad);
+        *views_ << std::filesystem::relative(path, o_.output_dir).generic_string() << ',' << pitch
+                << '\n';
+    }
+
     void Row(const std::filesystem::path& path, Environment env, const char* cls,
              const VisibleObject& vis) {
         char centre[64];
@@ -259,6 +271,7 @@ class Exporter {
 
     const DatasetExportOptions& o_;
     std::ofstream* labels_;
+    std::ofstream* views_;
     DatasetExportSummary* summary_;
     std::uint64_t frame_counter_ = 0;
 };
@@ -289,7 +302,11 @@ Status ExportDataset(const DatasetExportOptions& options, DatasetExportSummary* 
     std::ofstream labels(labels_path, std::ios::trunc);
     if (!labels) return Status::Error("cannot write " + labels_path.string());
     labels << "file,environment,class,x_min,y_min,x_max,y_max,centre_x,centre_y\n";
-    Exporter exporter(options, &labels, out);
+    const std::filesystem::path views_path = std::filesystem::path(options.output_dir) / "views.csv";
+    std::ofstream views(views_path, std::ios::trunc);
+    if (!views) return Status::Error("cannot write " + views_path.string());
+    views << "file,camera_pitch_rad\n";
+    Exporter exporter(options, &labels, &views, out);
     for (std::size_t e = 0; e < options.environments.size(); ++e) {
         const Environment env = options.environments[e];
         const std::uint64_t env_seed = HashDraw(options.seed, 0xDA7A5E7u, static_cast<std::uint64_t>(env));
@@ -297,6 +314,8 @@ Status ExportDataset(const DatasetExportOptions& options, DatasetExportSummary* 
     }
     labels.flush();
     if (!labels) return Status::Error("cannot write " + labels_path.string());
+    views.flush();
+    if (!views) return Status::Error("cannot write " + views_path.string());
     return Status::Ok();
 }
 

@@ -64,7 +64,7 @@ inline hal::sim::DatasetExportOptions PerceptionDatasetOptions() {
 inline std::string PerceptionDatasetStamp(const hal::sim::DatasetExportOptions& o) {
     std::ostringstream s;
     s.precision(17);
-    s << "v1 seed=" << o.seed << " per_class=" << o.images_per_class
+    s << "v2 seed=" << o.seed << " per_class=" << o.images_per_class
       << " background=" << o.background_images << " worlds=" << o.worlds_per_environment
       << " envs=" << o.environments.size() << " range=" << o.min_range_m << ".." << o.max_range_m
       << " cam=" << o.camera.width_px << "x" << o.camera.height_px

@@ -44,6 +44,7 @@ struct ImageData {
     std::vector<perception::LabelledObject> objects;
     cv::Mat histogram;
     std::vector<Candidate> candidates;
+    const mission::LabelledImage* source = nullptr;
 };
 
 struct Counts {
@@ -196,10 +197,29 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
     std::vector<perception::BlobCandidate> blobs;
     cv::Mat map;
     std::set<std::string> environments;
+    // The camera of each image: the configured one at the pitch of its view
+    // (views.csv), for the classifier's sizes in metres.
+    const auto dataset_options = bench::PerceptionDatasetOptions();
+    auto camera_of = [&](const mission::LabelledImage& image) {
+        drivers::camera::Intrinsics in;
+        in.width_px = dataset_options.camera.width_px;
+        in.height_px = dataset_options.camera.height_px;
+        in.fx_px = in.fy_px = dataset_options.camera.focal_length_px;
+        in.cx_px = dataset_options.camera.principal_x_px;
+        in.cy_px = dataset_options.camera.principal_y_px;
+        const auto& m = dataset_options.camera.mount;
+        const drivers::camera::CameraMount mount{m.x_m, m.y_m, m.z_m, m.roll_rad,
+                                                 image.camera_pitch_rad.value_or(m.pitch_rad),
+                                                 m.yaw_rad};
+        return drivers::camera::CameraModel(in, mount);
+    };
     for (const auto& li : dataset->images) {
         const cv::Mat bgr = cv::imread((dataset->folder / li.file).string(), cv::IMREAD_COLOR);
         ASSERT_FALSE(bgr.empty()) << li.file;
+        ASSERT_TRUE(li.camera_pitch_rad) << li.file << " has no pitch in views.csv";
+        const auto camera = camera_of(li);
         ImageData d;
+        d.source = &li;
         d.file = li.file;
         d.environment = li.environment;
         d.objects = li.objects;
@@ -208,7 +228,10 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
         perception::SaliencyHistogram(map, d.histogram);
         d.histogram = d.histogram.clone();
         localizer.Localize(bgr, map, &blobs);
-        for (const auto& b : blobs) {
+        for (auto& b : blobs) {
+            b.metres_per_px = perception::MetresPerPixel(
+                camera, bgr.size(), {b.centre_x_px, b.centre_y_px}, cascade_params.ground_z_m,
+                cascade_params.max_ground_distance_m);
             Candidate k;
             k.x = b.centre_x_px;
             k.y = b.centre_y_px;
@@ -252,7 +275,6 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
 
         // Times: the full cascade on this fold's test images (40 of each kind).
         perception::DetectionCascade cascade(cascade_params, *classifier, presence);
-        const drivers::camera::CameraModel camera;
         std::vector<perception::Detection> detections;
         std::vector<perception::BlobCandidate> cands;
         int n_obj = 0, n_bg = 0;
@@ -270,6 +292,7 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
             const bool object = !d.objects.empty();
             if ((object && n_obj >= 40) || (!object && n_bg >= 40)) continue;
             const cv::Mat bgr = cv::imread((dataset->folder / d.file).string(), cv::IMREAD_COLOR);
+            const drivers::camera::CameraModel camera = camera_of(*d.source);
             const auto t0 = Clock::now();
             cascade.Detect(bgr, 0, camera, &detections);
             const auto t1 = Clock::now();
@@ -280,7 +303,12 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
             const auto t2 = Clock::now();
             cascade.Localize(bgr, s, &cands);
             const auto t3 = Clock::now();
-            for (const auto& k : cands) cascade.Classify(k);
+            for (auto& k : cands) {
+                k.metres_per_px = perception::MetresPerPixel(
+                    camera, bgr.size(), {k.centre_x_px, k.centre_y_px}, cascade_params.ground_z_m,
+                    cascade_params.max_ground_distance_m);
+                cascade.Classify(k);
+            }
             const auto t4 = Clock::now();
             t_loc.push_back(ms(t2, t3));
             t_cls.push_back(ms(t3, t4));

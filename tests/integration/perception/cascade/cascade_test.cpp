@@ -36,6 +36,15 @@ fs::path Export(const std::string& name, std::uint64_t seed, int per_class, int 
     return dir;
 }
 
+// The exported images' camera (SimCameraSpec's defaults), at the pitch of each view.
+drivers::camera::CameraModel CameraOf(const mission::LabelledImage& image) {
+    drivers::camera::Intrinsics in;
+    in.cx_px = 320.0;
+    in.cy_px = 240.0;
+    return drivers::camera::CameraModel(
+        in, {0.3, 0.0, 0.9, 0.0, image.camera_pitch_rad.value_or(0.6), 0.0});
+}
+
 std::optional<perception::DetectorModels> TrainOn(const fs::path& dir) {
     std::string error;
     const auto dataset = mission::ReadLabelledDataset(dir, &error);
@@ -43,7 +52,9 @@ std::optional<perception::DetectorModels> TrainOn(const fs::path& dir) {
     if (!dataset) return std::nullopt;
     perception::DetectorTrainer trainer;
     for (const auto& image : dataset->images) {
-        trainer.AddImage(cv::imread((dir / image.file).string(), cv::IMREAD_COLOR), image.objects);
+        EXPECT_TRUE(image.camera_pitch_rad) << image.file << " has no pitch in views.csv";
+        trainer.AddImage(cv::imread((dir / image.file).string(), cv::IMREAD_COLOR), image.objects,
+                         CameraOf(image));
     }
     perception::DetectorTrainingReport report;
     auto models = trainer.Train(&error, &report);
@@ -63,15 +74,12 @@ TEST(Cascade, GivenATinyTrainingSetWhenANewRenderedSampleIsSeenThenItIsFoundAtTh
     const auto test = mission::ReadLabelledDataset(test_dir, &error);
     ASSERT_TRUE(test) << error;
 
-    drivers::camera::Intrinsics in;
-    in.cx_px = 320.0;
-    in.cy_px = 240.0;
-    const drivers::camera::CameraModel camera(in, {0.3, 0.0, 0.9, 0.0, 0.6, 0.0});
     perception::DetectionCascade cascade({}, models->classifier, models->presence);
     int found = 0, objects = 0, background_detections = 0;
     std::vector<perception::Detection> detections;
     for (const auto& image : test->images) {
         const cv::Mat bgr = cv::imread((test_dir / image.file).string(), cv::IMREAD_COLOR);
+        const drivers::camera::CameraModel camera = CameraOf(image);
         cascade.Detect(bgr, 1, camera, &detections);
         if (image.objects.empty()) {
             background_detections += static_cast<int>(detections.size());

@@ -75,6 +75,28 @@ double ChromaIntersection(const std::vector<float>& a, const std::vector<float>&
     return k;
 }
 
+TEST(Features, GivenAGroundSampleDistanceWhenComputedThenTheBlobsSizeIsInMetres) {
+    BlobCandidate c;
+    c.ycrcb = cv::Mat(10, 10, CV_8UC3, cv::Scalar(100, 200, 40));
+    c.mask = cv::Mat(10, 10, CV_8UC1, cv::Scalar(255));
+    c.shape.major_axis_px = 50.0;
+    c.shape.minor_axis_px = 20.0;
+    c.shape.luma_spread = 0.2;
+    c.metres_per_px = 0.002;  // 1.2 m from a 600 px focal length
+    FeatureParams p;
+    std::vector<float> f;
+    ComputeFeatures(c, p, &f);
+    const int shape = 2 * p.chroma_bins;
+    EXPECT_NEAR(f[static_cast<std::size_t>(shape + static_cast<int>(ShapeFeature::kLengthMetres))], 0.10, 1e-6);
+    EXPECT_NEAR(f[static_cast<std::size_t>(shape + static_cast<int>(ShapeFeature::kWidthMetres))], 0.04, 1e-6);
+    EXPECT_NEAR(f[static_cast<std::size_t>(shape + static_cast<int>(ShapeFeature::kLumaSpread))], 0.2, 1e-6);
+    // The same blob in pixels twice as far away is twice as large.
+    c.metres_per_px = 0.004;
+    ComputeFeatures(c, p, &f);
+    EXPECT_NEAR(f[static_cast<std::size_t>(shape + static_cast<int>(ShapeFeature::kLengthMetres))], 0.20, 1e-6);
+    EXPECT_FLOAT_EQ(f[static_cast<std::size_t>(shape + static_cast<int>(ShapeFeature::kMajorAxisLength))], 50.0f);
+}
+
 TEST(Features, GivenTheSameColourInSunAndInShadeWhenNormalisedThenTheChromaHistogramsAgree) {
     // The orange tube lit, and at 40 % of that light under a tree.
     const BlobCandidate sun = OneColourBlob(cv::Scalar(20, 105, 255));

@@ -154,6 +154,21 @@ TEST(Localization, GivenAFilledRectangleWhenMeasuredThenItsPropertiesAreExact) {
     EXPECT_GT(s.eccentricity, 0.9);
     // Pixel-square variances L^2 / 12 along each axis: 400 / (400 + 64).
     EXPECT_NEAR(s.vertical_spread, 400.0 / 464.0, 1e-9);
+    EXPECT_NEAR(s.luma_spread, 0.0, 1e-9);  // one tone: no shading
+}
+
+TEST(Localization, GivenAShadedAndAFlatBlobWhenMeasuredThenLumaSpreadIsTheShading) {
+    cv::Mat mask(40, 40, CV_8UC1, cv::Scalar(0));
+    cv::rectangle(mask, cv::Rect(10, 10, 20, 20), cv::Scalar(255), cv::FILLED);
+    // A lit and a shaded half (100 and 200 grey levels), and ground outside the mask.
+    cv::Mat shaded(40, 40, CV_8UC1, cv::Scalar(30));
+    shaded(cv::Rect(10, 10, 10, 20)).setTo(100);
+    shaded(cv::Rect(20, 10, 10, 20)).setTo(200);
+    const auto s = MeasureBlob(mask, shaded);
+    EXPECT_NEAR(s.albedo, 150.0 / 255.0, 1e-9);
+    EXPECT_NEAR(s.luma_spread, 50.0 / 255.0, 1e-9);  // half at -50, half at +50
+    const cv::Mat flat(40, 40, CV_8UC1, cv::Scalar(150));
+    EXPECT_NEAR(MeasureBlob(mask, flat).luma_spread, 0.0, 1e-9);
 }
 
 TEST(Localization, GivenAStandingAndALyingStrokeAndADiscWhenMeasuredThenVerticalSpreadTellsThemApart) {
