@@ -11,8 +11,8 @@
 //
 // Labelled image folder: hal/sim/camera/dataset_export.hpp's layout
 // (labels.csv with file,environment,class,x_min,y_min,x_max,y_max,centre_x,
-// centre_y and the images it names), from the simulator or real images laid
-// out the same way.
+// centre_y and the images it names; optionally views.csv with file,
+// camera_pitch_rad), from the simulator or real images laid out the same way.
 
 #include <filesystem>
 #include <optional>

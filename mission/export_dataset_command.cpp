@@ -59,7 +59,8 @@ std::string ExportDatasetHelp() {
            "  --set KEY=VALUE           override one configuration value (repeatable)\n"
            "Writes <environment>/<class>/image_NNNN.png and labels.csv\n"
            "(file,environment,class,x_min,y_min,x_max,y_max,centre_x,centre_y; -1 boxes\n"
-           "for background images).\n";
+           "for background images) and views.csv (file,camera_pitch_rad: each image's\n"
+           "camera pitch, which train-detector reads).\n";
 }
 
 int ExportDatasetCommand(const std::vector<std::string>& argv) {

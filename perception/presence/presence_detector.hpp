@@ -26,6 +26,9 @@ struct PresenceParams {
     // unseen ground: the held-out cascade with presence detection had recall
     // 0.780 at 95 %, 0.790 at 99 % and 0.803 at 99.5 %, precision 0.964,
     // 0.962 and 0.961 (bench-perception.json, cascade.pd.*, one classifier).
+    // The cost is within one environment: presence detection alone in the
+    // 10-fold cross-validation of all three (Table 3, presence.ftl.f1) fell
+    // from 0.890 to 0.872. The rover drives onto ground it was not trained on.
     double retained_variance = 0.995;
     double prior_present = 0.5;       // P(Omega_w); P(Omega_w-bar) = 1 - P(Omega_w)
     // Added to each class covariance's diagonal, times the mean variance of the

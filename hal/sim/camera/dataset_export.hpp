@@ -9,6 +9,10 @@
 //   <environment>/<class>/image_NNNN.png   RGB, width x height of the camera
 //   labels.csv                             one row per labelled sample, or
 //                                          one row per background image
+//   views.csv                              file,camera_pitch_rad: the pitch
+//                                          the camera was turned to for
+//                                          each image (the view's camera
+//                                          model: ranges, sizes in metres)
 // environment: green_grass | sand | patchy_brown_grass; class: hook | ball |
 // tube | stone | wood | background. labels.csv columns:
 //   file,environment,class,x_min,y_min,x_max,y_max,centre_x,centre_y
