@@ -39,7 +39,7 @@ enum class ShapeFeature : int {
     // in pixels varies eightfold over the 1-8 m the cameras see samples at.
     // With kLumaSpread, held-out cascade with presence detection at the
     // paper's 95 % PCA variance: precision / recall 0.946 / 0.766 -> 0.964 /
-    // 0.780.
+    // 0.780 (on the data set of free-pitch views, before rover views).
     kLengthMetres = 9,
     kWidthMetres = 10,
 };

@@ -24,11 +24,12 @@ struct PresenceParams {
     // Share of the PCA variance kept (picks d). The paper keeps 95 %; of the
     // log histogram (below) that drops components that tell a sample on an
     // unseen ground: the held-out cascade with presence detection had recall
-    // 0.780 at 95 %, 0.790 at 99 % and 0.803 at 99.5 %, precision 0.964,
-    // 0.962 and 0.961 (bench-perception.json, cascade.pd.*, one classifier).
+    // 0.825 at 95 %, 0.829 at 99 % and 0.851 at 99.5 %, precision 0.973,
+    // 0.973 and 0.968 (bench-perception.json, cascade.pd.*, one classifier).
     // The cost is within one environment: presence detection alone in the
     // 10-fold cross-validation of all three (Table 3, presence.ftl.f1) fell
-    // from 0.890 to 0.872. The rover drives onto ground it was not trained on.
+    // from 0.867 (d = 6) to 0.856 (d = 138). The rover drives onto ground it
+    // was not trained on.
     double retained_variance = 0.995;
     double prior_present = 0.5;       // P(Omega_w); P(Omega_w-bar) = 1 - P(Omega_w)
     // Added to each class covariance's diagonal, times the mean variance of the

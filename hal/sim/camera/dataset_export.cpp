@@ -95,6 +95,9 @@ std::string ImageName(int index) {
     return name;
 }
 
+// Geometric draws per attempt at a sample view, before it counts as rejected.
+constexpr int kGeometryDraws = 400;
+
 class Exporter {
   public:
     Exporter(const DatasetExportOptions& options, std::ofstream* labels, std::ofstream* views,
@@ -166,24 +169,33 @@ class Exporter {
         const SimCameraSpec& cam = o_.camera;
         for (int attempt = 0; attempt < o_.max_attempts_per_image; ++attempt) {
             const WorldObject& target = world.objects()[candidates[rng->Below(candidates.size())]];
-            const double range = rng->Uniform(o_.min_range_m, o_.max_range_m);
-            const double bearing = rng->Uniform(-kPi, kPi);  // from the rover to the sample
-            const double u = rng->Uniform(0.15, 0.85) * cam.width_px;
-            const double v = rng->Uniform(0.25, 0.85) * cam.height_px;
-            const double x = target.position.x() - range * std::cos(bearing);
-            const double y = target.position.y() - range * std::sin(bearing);
-            if (!world.terrain().Contains(x, y) || world.Collides(x, y, 0.5)) {
+            // The camera at its mount pitch give or take the jitter, as on the
+            // rover: draw a range, a bearing, a column and the jitter until the
+            // sample falls on a row of the frame (cheap, before any rendering).
+            double range = 0.0, bearing = 0.0, u = 0.0, pitch = 0.0, x = 0.0, y = 0.0;
+            bool in_frame = false;
+            for (int draw = 0; draw < kGeometryDraws && !in_frame; ++draw) {
+                range = rng->Uniform(o_.min_range_m, o_.max_range_m);
+                bearing = rng->Uniform(-kPi, kPi);  // from the rover to the sample
+                u = rng->Uniform(0.15, 0.85) * cam.width_px;
+                pitch = cam.mount.pitch_rad + rng->Uniform(-o_.pitch_jitter_rad, o_.pitch_jitter_rad);
+                x = target.position.x() - range * std::cos(bearing);
+                y = target.position.y() - range * std::sin(bearing);
+                if (!world.terrain().Contains(x, y)) continue;
+                const double eye_z = world.HeightAt(x, y) + cam.mount.z_m;
+                const double centre_z = target.position.z() + 0.5 * target.size_m.z();
+                const double depression = std::atan2(eye_z - centre_z, range);
+                const double v = cam.principal_y_px +
+                                 cam.focal_length_px * std::tan(depression - pitch);
+                in_frame = depression - pitch > -1.2 && depression - pitch < 1.2 &&
+                           v >= 0.03 * cam.height_px && v <= 0.97 * cam.height_px;
+            }
+            if (!in_frame || world.Collides(x, y, 0.5)) {
                 ++summary_->rejected_views;
                 continue;
             }
-            // Turn so the sample is right of centre by the pixel offset, and pitch
-            // so its depression angle lands it on row v.
+            // Turn so the sample is right of centre by the pixel offset.
             const double yaw = bearing + std::atan((u - cam.principal_x_px) / cam.focal_length_px);
-            const double eye_z = world.HeightAt(x, y) + cam.mount.z_m;
-            const double centre_z = target.position.z() + 0.5 * target.size_m.z();
-            const double depression = std::atan2(eye_z - centre_z, range);
-            const double pitch = std::clamp(
-                depression - std::atan((v - cam.principal_y_px) / cam.focal_length_px), -0.2, 1.3);
             CameraFrame frame = NewFrame(rng);
             FrameTruth truth;
             renderer->RenderFromCamera(CameraPose(world, cam, x, y, yaw, pitch), &frame, &truth);
@@ -216,7 +228,8 @@ class Exporter {
         for (int attempt = 0; attempt < o_.max_attempts_per_image; ++attempt) {
             const double x = rng->Uniform(lo.x(), hi.x()), y = rng->Uniform(lo.y(), hi.y());
             const double yaw = rng->Uniform(-kPi, kPi);
-            const double pitch = o_.camera.mount.pitch_rad + rng->Uniform(-0.15, 0.15);
+            const double pitch =
+                o_.camera.mount.pitch_rad + rng->Uniform(-o_.pitch_jitter_rad, o_.pitch_jitter_rad);
             if (!world.InsideBoundary(x, y) || world.Collides(x, y, 0.5)) {
                 ++summary_->rejected_views;
                 continue;

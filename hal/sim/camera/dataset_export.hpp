@@ -24,10 +24,16 @@
 // sample. Confusers (flowers, glare, dry grass, sand patches) appear in both
 // and are not labelled.
 //
-// Views: the rover stands level at a random pose 1-8 m (min_range_m,
-// max_range_m) from a sample, turned and with the camera pitched so that the
-// sample lands at a random place in the inner image; background views are
-// random poses with the camera near its mounted pitch. Several worlds per
+// Views are the rover's: the camera at its mount pitch within
+// pitch_jitter_rad (terrain, body pitch), as the paper's data set was taken
+// from its rover. A sample view stands the rover level at a random pose
+// 1-8 m (min_range_m, max_range_m) from a sample, turned so that it lands in
+// the middle 70 % of the columns; the range must put it on a row of the
+// frame, so far ones need the camera pitched up. Background views are random
+// poses. (Sample views once pitched the camera to put the sample on a random
+// row, often with the horizon in view, while background views never had it:
+// presence detection learnt the horizon, and rejected 18 % of the sample
+// images taken at the rover's own pitch against 1-3 % of the others.) Several worlds per
 // environment (layout, sun position) and a random exposure per image vary the
 // illumination. Everything follows from `seed`: the same options write the
 // same files, byte for byte.
@@ -57,6 +63,7 @@ struct DatasetExportOptions {
     double exposure_variation = 0.3;
     double gain_db = 0.0;
     Range sun_elevation_deg{25.0, 70.0};
+    double pitch_jitter_rad = 0.15;   // camera pitch: the mount's within this
     int min_sample_pixels = 6;
     int max_attempts_per_image = 60;  // random views tried before giving up on an image
 };

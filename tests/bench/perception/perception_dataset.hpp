@@ -64,7 +64,7 @@ inline hal::sim::DatasetExportOptions PerceptionDatasetOptions() {
 inline std::string PerceptionDatasetStamp(const hal::sim::DatasetExportOptions& o) {
     std::ostringstream s;
     s.precision(17);
-    s << "v2 seed=" << o.seed << " per_class=" << o.images_per_class
+    s << "v3 seed=" << o.seed << " per_class=" << o.images_per_class
       << " background=" << o.background_images << " worlds=" << o.worlds_per_environment
       << " envs=" << o.environments.size() << " range=" << o.min_range_m << ".." << o.max_range_m
       << " cam=" << o.camera.width_px << "x" << o.camera.height_px
@@ -72,7 +72,8 @@ inline std::string PerceptionDatasetStamp(const hal::sim::DatasetExportOptions& 
       << o.camera.principal_y_px << " mount=" << o.camera.mount.x_m << "," << o.camera.mount.y_m
       << "," << o.camera.mount.z_m << "," << o.camera.mount.roll_rad << ","
       << o.camera.mount.pitch_rad << "," << o.camera.mount.yaw_rad << " exposure=" << o.exposure_s
-      << "+-" << o.exposure_variation << " gain=" << o.gain_db << " sun=" << o.sun_elevation_deg.min
+      << "+-" << o.exposure_variation << " gain=" << o.gain_db << " pitch+-" << o.pitch_jitter_rad
+      << " sun=" << o.sun_elevation_deg.min
       << ".." << o.sun_elevation_deg.max << " min_px=" << o.min_sample_pixels;
     return s.str();
 }

@@ -114,9 +114,8 @@ TEST_F(DatasetExport, WritesImagesPerEnvironmentAndClassWithMatchingLabels) {
     EXPECT_EQ(background, 4);
     EXPECT_EQ(static_cast<int>(rows.size()) - background, summary.labelled_samples);
     EXPECT_EQ(files.size(), 14u);
-    // and views.csv gives each image the pitch its camera was turned to: a
-    // background view near the mount's, a sample view whatever put the
-    // sample in the frame, within the clamp
+    // and views.csv gives each image the pitch its camera had, the mount's
+    // within the jitter for sample and background views alike (the rover's views)
     std::ifstream views(std::filesystem::path(o.output_dir) / "views.csv");
     std::string line;
     std::getline(views, line);
@@ -130,13 +129,7 @@ TEST_F(DatasetExport, WritesImagesPerEnvironmentAndClassWithMatchingLabels) {
     EXPECT_EQ(pitch.size(), files.size());
     for (const auto& [file, count] : files) {
         ASSERT_EQ(pitch.count(file), 1u) << file;
-        const double p = pitch[file];
-        if (file.find("/background/") != std::string::npos) {
-            EXPECT_NEAR(p, o.camera.mount.pitch_rad, 0.15 + 1e-6) << file;
-        } else {
-            EXPECT_GE(p, -0.2 - 1e-6) << file;
-            EXPECT_LE(p, 1.3 + 1e-6) << file;
-        }
+        EXPECT_NEAR(pitch[file], o.camera.mount.pitch_rad, o.pitch_jitter_rad + 1e-6) << file;
     }
 }
 
