@@ -27,12 +27,11 @@ function(forager_add_gtest target)
         set(ARG_TIMEOUT 300)
     endif()
     add_executable(${target} ${ARG_SOURCES})
-    target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
+    target_link_libraries(${target} PRIVATE ${ARG_DEPS} forager_build_info GTest::gtest GTest::gmock GTest::gtest_main)
     target_compile_definitions(${target} PRIVATE
         FORAGER_DATA_DIR="${FORAGER_DATA_DIR}"
         FORAGER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-        FORAGER_BINARY_DIR="${PROJECT_BINARY_DIR}"
-        FORAGER_GIT_COMMIT="${FORAGER_GIT_COMMIT}")
+        FORAGER_BINARY_DIR="${PROJECT_BINARY_DIR}")
     forager_warnings(${target})
     gtest_discover_tests(${target}
         DISCOVERY_TIMEOUT 60

@@ -6,9 +6,13 @@ forager_add_module(forager_mission
     DEPS forager_control forager_estimation forager_perception forager_planning
          forager_drivers forager_hal forager_hal_linux forager_hal_sim forager_hal_mock
          yaml-cpp ${OpenCV_LIBS})
-target_compile_definitions(forager_mission PUBLIC
-    FORAGER_VERSION="${PROJECT_VERSION}" FORAGER_GIT_COMMIT="${FORAGER_GIT_COMMIT}"
-    FORAGER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(forager_mission PUBLIC FORAGER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The commit id in one generated file of its own library: configure_file
+# rewrites it only when the id changes, and then only it recompiles (as a
+# compile definition the id rebuilt every file of mission/ and every test).
+configure_file(build_info.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp" @ONLY)
+forager_add_library(forager_build_info SOURCES "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp")
+target_link_libraries(forager_mission PUBLIC forager_build_info)
 add_executable(forager main.cpp)
 target_link_libraries(forager PRIVATE forager_mission)
 forager_warnings(forager)

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "mission/build_info.hpp"
 #include "mission/check_hardware_command.hpp"
 #include "mission/config_command.hpp"
 #include "mission/export_dataset_command.hpp"
@@ -77,7 +78,7 @@ int RunCommandLine(int argc, char** argv) {
         return kExitOk;
     }
     if (first == "--version") {
-        std::printf("forager %s (%s)\n", FORAGER_VERSION, FORAGER_GIT_COMMIT);
+        std::printf("forager %s (%s)\n", BuildVersion(), BuildCommit());
         return kExitOk;
     }
     std::vector<std::string> args(argv + 2, argv + argc);

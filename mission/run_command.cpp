@@ -11,6 +11,7 @@
 #include "drivers/recording/recorder.hpp"
 #include "hal/log.hpp"
 #include "mission/args.hpp"
+#include "mission/build_info.hpp"
 #include "mission/cli.hpp"
 #include "mission/config/config_schema.hpp"
 #include "mission/config/rover_config.hpp"
@@ -349,7 +350,7 @@ int RunStack(const StackRun& run) {
     record.world = run.world;
     record.seed = static_cast<std::uint64_t>(config.sim.seed);
     record.backend = config.hal.backend;
-    record.git_commit = FORAGER_GIT_COMMIT;
+    record.git_commit = BuildCommit();
     record.mission_s = ToSeconds(stats.elapsed);
     record.wall_s = ToSeconds(stats.wall);
     record.faults_ever = DescribeFaults(st.faults_ever);

@@ -16,6 +16,8 @@
 #include <thread>
 #include <vector>
 
+#include "mission/build_info.hpp"
+
 namespace forager::bench {
 
 inline std::string MachineDescription() {
@@ -38,11 +40,7 @@ inline std::string MachineDescription() {
 
 inline std::string GitCommit() {
     if (const char* env = std::getenv("FORAGER_GIT_COMMIT"); env && *env) return env;
-#ifdef FORAGER_GIT_COMMIT
-    return FORAGER_GIT_COMMIT;
-#else
-    return "unknown";
-#endif
+    return forager::mission::BuildCommit();
 }
 
 // Median of a sample (copies; benchmarks are not hot paths).
