@@ -1,14 +1,14 @@
 #include "hal/sim/camera/camera_renderer.hpp"
 
-#include <opencv2/core/utility.hpp>
-
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 
 #include "hal/sim/camera/internal/ground_block.hpp"
+#include "hal/sim/camera/internal/row_pool.hpp"
 #include "hal/sim/camera/internal/scene_data.hpp"
 #include "hal/sim/camera/internal/shading.hpp"
 #include "hal/sim/world/random.hpp"
@@ -148,14 +148,13 @@ void CameraScene::SetObjectHidden(std::uint32_t object, bool hidden) {
 // --------------------------------------------------------------- renderer
 
 namespace {
-// Rows of an image in parallel (OpenCV's pool: one thread per core). Every
+// Rows of an image in parallel on the simulated cameras' own pool. Every
 // pixel's value depends only on its own inputs (noise is hashed from the
 // pixel index), so the bytes are the same whatever the split.
 template <typename RowBody>
 void ForRows(int rows, RowBody&& body) {
-    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
-        for (int v = range.start; v < range.end; ++v) body(v);
-    }, 8);
+    const std::function<void(int)> each = [&](int v) { body(v); };
+    camera_internal::RowPool::Shared().For(rows, each);
 }
 }  // namespace
 
