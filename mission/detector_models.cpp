@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 #include <system_error>
+#include <vector>
 
 namespace forager::mission {
 
@@ -61,6 +62,21 @@ std::vector<std::string> SplitCsv(const std::string& line) {
     }
     fields.push_back(field);
     return fields;
+}
+
+// Each data row of a data-set CSV file as its fields: a first line that
+// starts "file," is the header, blank lines are no rows.
+template <typename RowFn>
+void ForEachCsvRow(const std::string& text, RowFn&& row) {
+    std::istringstream in(text);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+        const bool header = first && line.rfind("file,", 0) == 0;
+        first = false;
+        if (header || line.empty() || line == "\r") continue;
+        row(SplitCsv(line));
+    }
 }
 
 template <typename T>
@@ -136,20 +152,11 @@ std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& 
     LabelledDataset dataset;
     dataset.folder = folder;
     std::map<std::string, std::size_t> index;
-    std::istringstream in(text);
-    std::string line;
-    bool header = true;
-    while (std::getline(in, line)) {
-        if (header) {
-            header = false;
-            if (line.rfind("file,", 0) == 0) continue;
-        }
-        if (line.empty() || line == "\r") continue;
-        const auto f = SplitCsv(line);
+    ForEachCsvRow(text, [&](const std::vector<std::string>& f) {
         if (f.size() != 9 || f[0].empty() || f[0].find("..") != std::string::npos ||
             f[0].front() == '/') {
             ++dataset.skipped_rows;
-            continue;
+            return;
         }
         const auto cls = perception::ParseDetectionClass(f[2]);
         int box[4];
@@ -159,7 +166,7 @@ std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& 
         for (int i = 0; ok && i < 2; ++i) ok = ParseNumber(f[7 + static_cast<std::size_t>(i)], &centre[i]);
         if (!ok) {
             ++dataset.skipped_rows;
-            continue;
+            return;
         }
         auto [it, inserted] = index.try_emplace(f[0], dataset.images.size());
         if (inserted) {
@@ -169,10 +176,10 @@ std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& 
             image.folder_class = *cls;
             dataset.images.push_back(image);
         }
-        if (*cls == perception::DetectionClass::kBackground) continue;
+        if (*cls == perception::DetectionClass::kBackground) return;
         if (box[2] < box[0] || box[3] < box[1]) {
             ++dataset.skipped_rows;
-            continue;
+            return;
         }
         perception::LabelledObject o;
         o.label = *cls;
@@ -180,7 +187,7 @@ std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& 
         o.centre_x_px = centre[0];
         o.centre_y_px = centre[1];
         dataset.images[it->second].objects.push_back(o);
-    }
+    });
     if (dataset.images.empty()) {
         *error = (folder / "labels.csv").string() + ": no valid row";
         return std::nullopt;
@@ -189,24 +196,16 @@ std::optional<LabelledDataset> ReadLabelledDataset(const std::filesystem::path& 
     if (std::filesystem::exists(folder / "views.csv")) {
         std::string views;
         if (!ReadFile(folder / "views.csv", kMaxLabelsBytes, &views, error)) return std::nullopt;
-        std::istringstream view_lines(views);
-        header = true;
-        while (std::getline(view_lines, line)) {
-            if (header) {
-                header = false;
-                if (line.rfind("file,", 0) == 0) continue;
-            }
-            if (line.empty() || line == "\r") continue;
-            const auto f = SplitCsv(line);
+        ForEachCsvRow(views, [&](const std::vector<std::string>& f) {
             double pitch = 0.0;
             const auto it = f.size() == 2 ? index.find(f[0]) : index.end();
             if (it == index.end() || !ParseNumber(f[1], &pitch) || !std::isfinite(pitch) ||
                 std::abs(pitch) > 1.6) {
                 ++dataset.skipped_view_rows;
-                continue;
+                return;
             }
             dataset.images[it->second].camera_pitch_rad = pitch;
-        }
+        });
     }
     return dataset;
 }

@@ -10,6 +10,7 @@
 #include "mission/cli.hpp"
 #include "mission/config/config_schema.hpp"
 #include "mission/config/rover_config.hpp"
+#include "mission/hal_factory.hpp"
 
 namespace forager::mission {
 
@@ -112,15 +113,7 @@ int ExportDatasetCommand(const std::vector<std::string>& argv) {
             return kExitUsage;
         }
         if (!config.cameras.empty()) {
-            const CameraSection& c = config.cameras.front();
-            options.camera.device = c.device;
-            options.camera.width_px = c.width_px;
-            options.camera.height_px = c.height_px;
-            options.camera.focal_length_px = c.focal_length_px;
-            options.camera.principal_x_px = c.principal_x_px;
-            options.camera.principal_y_px = c.principal_y_px;
-            const MountConfig& m = c.mount;
-            options.camera.mount = {m.x_m, m.y_m, m.z_m, m.roll_rad, m.pitch_rad, m.yaw_rad};
+            options.camera = SimCameraSpecOf(config.cameras.front());
         }
     } catch (const UsageError& e) {
         std::fprintf(stderr, "forager export-dataset: %s\n\nusage: forager export-dataset "

@@ -51,6 +51,19 @@ std::string WorldFilePath(const std::string& name) {
     return "config/worlds/" + file;
 }
 
+hal::sim::SimCameraSpec SimCameraSpecOf(const CameraSection& c) {
+    hal::sim::SimCameraSpec spec;
+    spec.device = c.device;
+    spec.width_px = c.width_px;
+    spec.height_px = c.height_px;
+    spec.focal_length_px = c.focal_length_px;
+    spec.principal_x_px = c.principal_x_px;
+    spec.principal_y_px = c.principal_y_px;
+    const MountConfig& m = c.mount;
+    spec.mount = {m.x_m, m.y_m, m.z_m, m.roll_rad, m.pitch_rad, m.yaw_rad};
+    return spec;
+}
+
 std::unique_ptr<Backend> MakeSimBackend(const RoverConfig& config,
                                         const SimBackendOptions& options) {
     hal::SimHalOptions hal_options;
@@ -88,18 +101,7 @@ std::unique_ptr<Backend> MakeSimBackend(const RoverConfig& config,
     if (!options.render_cameras) return backend;
 
     std::vector<hal::sim::SimCameraSpec> cameras;
-    for (const CameraSection& c : config.cameras) {
-        hal::sim::SimCameraSpec spec;
-        spec.device = c.device;
-        spec.width_px = c.width_px;
-        spec.height_px = c.height_px;
-        spec.focal_length_px = c.focal_length_px;
-        spec.principal_x_px = c.principal_x_px;
-        spec.principal_y_px = c.principal_y_px;
-        const MountConfig& m = c.mount;
-        spec.mount = {m.x_m, m.y_m, m.z_m, m.roll_rad, m.pitch_rad, m.yaw_rad};
-        cameras.push_back(spec);
-    }
+    for (const CameraSection& c : config.cameras) cameras.push_back(SimCameraSpecOf(c));
     hal::sim::WorldCameraOptions camera_options;
     // Sensor noise follows the run's seed, so a run stays a function of its seed.
     camera_options.render.noise_seed = static_cast<std::uint64_t>(config.sim.seed);

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "hal/hal.hpp"
+#include "hal/sim/camera/camera_renderer.hpp"
 #include "hal/sim/sim_hal.hpp"
 #include "hal/sim/world/sim_world.hpp"
 #include "mission/config/rover_config.hpp"
@@ -22,6 +23,9 @@ struct Backend {
 
 // config/worlds/<name>.yaml: the source tree's, or the installed one.
 std::string WorldFilePath(const std::string& name);
+
+// The simulated camera of a configured one: same device name, intrinsics and mount.
+hal::sim::SimCameraSpec SimCameraSpecOf(const CameraSection& camera);
 
 // The real devices: UDP sockets, termios serial, SocketCAN, cameras by device
 // string ("/dev/videoN" -> V4L2, anything else -> an Aravis camera id), the

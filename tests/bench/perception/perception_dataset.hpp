@@ -21,6 +21,7 @@
 #include "hal/sim/camera/dataset_export.hpp"
 #include "mission/config/config_schema.hpp"
 #include "mission/config/rover_config.hpp"
+#include "mission/hal_factory.hpp"
 
 namespace forager::bench {
 
@@ -31,13 +32,8 @@ struct PerceptionDataset {
     bool generated = false;        // true when this call wrote it
 };
 
-// The export options every perception benchmark uses: images_per_class 40,
-// background_images 200, seed 7, the camera of config/rover.yaml camera_0.
-inline hal::sim::DatasetExportOptions PerceptionDatasetOptions() {
-    hal::sim::DatasetExportOptions o;
-    o.seed = 7;
-    o.images_per_class = 40;
-    o.background_images = 200;
+// The camera of the perception benchmarks: config/rover.yaml camera_0.
+inline mission::CameraSection PerceptionDatasetCamera() {
     mission::RoverConfig config;
     mission::ConfigSchema schema;
     mission::BindRoverConfig(&config, &schema);
@@ -46,15 +42,18 @@ inline hal::sim::DatasetExportOptions PerceptionDatasetOptions() {
     } catch (const std::exception&) {
         // The defaults in rover_config.hpp equal the shipped file (a unit test checks it).
     }
-    const mission::CameraSection& c = config.cameras[0];
-    o.camera.device = c.device;
-    o.camera.width_px = c.width_px;
-    o.camera.height_px = c.height_px;
-    o.camera.focal_length_px = c.focal_length_px;
-    o.camera.principal_x_px = c.principal_x_px;
-    o.camera.principal_y_px = c.principal_y_px;
-    o.camera.mount = {c.mount.x_m,      c.mount.y_m,       c.mount.z_m,
-                      c.mount.roll_rad, c.mount.pitch_rad, c.mount.yaw_rad};
+    return config.cameras[0];
+}
+
+// The export options every perception benchmark uses: images_per_class 40,
+// background_images 200, seed 7, the camera of PerceptionDatasetCamera().
+inline hal::sim::DatasetExportOptions PerceptionDatasetOptions() {
+    hal::sim::DatasetExportOptions o;
+    o.seed = 7;
+    o.images_per_class = 40;
+    o.background_images = 200;
+    const mission::CameraSection c = PerceptionDatasetCamera();
+    o.camera = mission::SimCameraSpecOf(c);
     o.exposure_s = c.exposure_s;
     o.gain_db = c.gain_db;
     return o;

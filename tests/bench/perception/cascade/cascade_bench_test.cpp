@@ -199,19 +199,9 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
     std::set<std::string> environments;
     // The camera of each image: the configured one at the pitch of its view
     // (views.csv), for the classifier's sizes in metres.
-    const auto dataset_options = bench::PerceptionDatasetOptions();
+    const mission::CameraSection dataset_camera = bench::PerceptionDatasetCamera();
     auto camera_of = [&](const mission::LabelledImage& image) {
-        drivers::camera::Intrinsics in;
-        in.width_px = dataset_options.camera.width_px;
-        in.height_px = dataset_options.camera.height_px;
-        in.fx_px = in.fy_px = dataset_options.camera.focal_length_px;
-        in.cx_px = dataset_options.camera.principal_x_px;
-        in.cy_px = dataset_options.camera.principal_y_px;
-        const auto& m = dataset_options.camera.mount;
-        const drivers::camera::CameraMount mount{m.x_m, m.y_m, m.z_m, m.roll_rad,
-                                                 image.camera_pitch_rad.value_or(m.pitch_rad),
-                                                 m.yaw_rad};
-        return drivers::camera::CameraModel(in, mount);
+        return mission::CameraModelOfImage(dataset_camera, image);
     };
     for (const auto& li : dataset->images) {
         const cv::Mat bgr = cv::imread((dataset->folder / li.file).string(), cv::IMREAD_COLOR);

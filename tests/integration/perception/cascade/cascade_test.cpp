@@ -13,12 +13,16 @@
 
 #include "hal/sim/camera/dataset_export.hpp"
 #include "mission/detector_models.hpp"
+#include "mission/hal_factory.hpp"
 #include "perception/cascade.hpp"
 
 namespace {
 
 using namespace forager;
 namespace fs = std::filesystem;
+
+// The front camera of the default configuration (rover_config.cpp, equal to config/rover.yaml).
+const mission::CameraSection kCamera = mission::RoverConfig{}.cameras[0];
 
 fs::path Export(const std::string& name, std::uint64_t seed, int per_class, int background) {
     const fs::path dir = fs::temp_directory_path() / ("forager-cascade-" + name);
@@ -31,18 +35,15 @@ fs::path Export(const std::string& name, std::uint64_t seed, int per_class, int 
     o.background_images = background;
     o.worlds_per_environment = 1;
     o.max_range_m = 5.0;
+    o.camera = mission::SimCameraSpecOf(kCamera);
     const auto status = hal::sim::ExportDataset(o);
     EXPECT_TRUE(status) << status.message();
     return dir;
 }
 
-// The exported images' camera (SimCameraSpec's defaults), at the pitch of each view.
+// The exported images' camera, at the pitch of each view.
 drivers::camera::CameraModel CameraOf(const mission::LabelledImage& image) {
-    drivers::camera::Intrinsics in;
-    in.cx_px = 320.0;
-    in.cy_px = 240.0;
-    return drivers::camera::CameraModel(
-        in, {0.3, 0.0, 0.9, 0.0, image.camera_pitch_rad.value_or(0.6), 0.0});
+    return mission::CameraModelOfImage(kCamera, image);
 }
 
 std::optional<perception::DetectorModels> TrainOn(const fs::path& dir) {
