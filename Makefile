@@ -13,8 +13,10 @@ export FORAGER_GIT_COMMIT := $(shell git rev-parse --short=12 HEAD 2>/dev/null |
 
 .PHONY: demo test bench asan fuzz setup configure build clean help
 
-## demo: set up, build, and run the default simulated mission; prints where its outputs are
-demo: build
+## demo: set up, build forager, and run the default simulated mission; prints where its outputs are
+# Only the executable: the test binaries are make test's to build.
+demo: configure
+	cmake --build --preset release --target forager -j $(JOBS)
 	$(FORAGER) run --hal sim --config config/rover.yaml --out $(RUN_DIR) $(DEMO_ARGS)
 
 ## test: set up, build, and run the whole test suite (not the benchmarks) through ctest
