@@ -103,6 +103,7 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   delta_max_m: 20.0            # keyframe forced after this much travel
   k_nearest: 3                 # edges to the K nearest keyframes
   vehicle_height_m: 1.0        # obstacles higher above the ground are overhangs
+  map_rebuild_keyframes_per_revolution: 20  # after an optimisation (0: all at once)
 
 perception:                    # detection cascade, the paper's section 3
   enabled: true

@@ -62,6 +62,7 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.keyframes.delta_min_m = config.slam.delta_min_m;
     slam.keyframes.delta_max_m = config.slam.delta_max_m;
     slam.keyframes.k_nearest = config.slam.k_nearest;
+    slam.map_rebuild_keyframes_per_call = config.slam.map_rebuild_keyframes_per_revolution;
     return slam;
 }
 
@@ -329,10 +330,17 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
 void Autonomy::GraphOptimisation(MonotonicTime now) {
     (void)now;
     const estimation::slam::OptimisationResult r = slam_.OptimiseIfPending();
-    if (!r.ran) return;
+    if (r.ran && r.rebuilding) {
+        log_->Log(hal::LogLevel::kInfo, "slam",
+                  "loop closure: pose graph optimised (chi2 %.3g -> %.3g), maps rebuilt over "
+                  "the next revolutions",
+                  r.summary.chi2_initial, r.summary.chi2_final);
+    }
+    // The pose, the EKF and the maps move only when the rebuilt maps take effect.
+    if (!r.applied) return;
     log_->Log(hal::LogLevel::kInfo, "slam",
-              "loop closure: pose graph optimised (chi2 %.3g -> %.3g, %d keyframes, largest "
-              "shift %.2f m)",
+              "loop closure applied: pose graph optimised (chi2 %.3g -> %.3g, %d keyframes, "
+              "largest shift %.2f m)",
               r.summary.chi2_initial, r.summary.chi2_final, r.keyframes_regenerated,
               r.largest_vertex_shift_m);
     if (slam_.params().prior_in_map_frame && !slam_.trajectory().empty()) {

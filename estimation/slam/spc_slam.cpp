@@ -364,41 +364,81 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
 
 OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
     OptimisationResult out;
+    if (rebuild_) {
+        // One optimisation at a time: a loop closed meanwhile waits for this one's maps.
+        ContinueRebuild(force ? -1 : params_.map_rebuild_keyframes_per_call, &out);
+        if (!force || rebuild_) return out;
+    }
     if (!(optimisation_pending_ || force) || keyframes_.size() < 2) return out;
     optimisation_pending_ = false;
-    const Pose2 last_before = keyframes_.back().pose;
+    out = OptimisationResult{};
     out.summary = graph_.Optimize(params_.graph);
     out.ran = true;
     ++optimisations_;
     if (!out.summary.solved) return out;
-    for (Keyframe& kf : keyframes_) {
+    MapRebuild rebuild{{}, 0, GlobalMap(params_.global_map),
+                       DrivabilityMap(params_.global_map, params_.drivability), out.summary};
+    rebuild.poses.reserve(keyframes_.size());
+    for (const Keyframe& kf : keyframes_) {
         const auto it = graph_.vertices().find(kf.id);
-        if (it == graph_.vertices().end()) continue;
-        out.largest_vertex_shift_m =
-            std::max(out.largest_vertex_shift_m, Se2Distance(kf.pose, it->second));
-        kf.pose = it->second;
+        rebuild.poses.push_back(it == graph_.vertices().end() ? kf.pose : it->second);
     }
-    // The current pose moves with the last keyframe it is relative to.
-    const Pose2 relative = Se2Between(last_before, pose_);
-    pose_ = Se2Compose(keyframes_.back().pose, relative);
-    // With the prior in the map frame the caller moves the EKF to pose_ instead.
-    if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
-    Regenerate();
-    out.keyframes_regenerated = static_cast<int>(keyframes_.size());
+    rebuild_.emplace(std::move(rebuild));
+    const bool spread = params_.map_rebuild_keyframes_per_call > 0 && !force;
+    ContinueRebuild(spread ? params_.map_rebuild_keyframes_per_call : -1, &out);
     return out;
 }
 
-void SpcSlam::Regenerate() {
-    // Section 2.6: the global map (and the drivability map, 2.7) from the
-    // keyframe scans at the optimised poses, in keyframe order.
-    global_map_.Clear();
-    drivability_.Clear();
-    for (const Keyframe& kf : keyframes_) {
-        if (!kf.integrated) continue;
-        global_map_.Integrate(kf.scan, kf.pose);
-        drivability_.Integrate(kf.scan, kf.pose);
+void SpcSlam::ContinueRebuild(int budget, OptimisationResult* out) {
+    MapRebuild& r = *rebuild_;
+    const std::size_t optimised = r.poses.size();
+    while (r.next < optimised && budget != 0) {
+        const Keyframe& kf = keyframes_[r.next];
+        if (kf.integrated) {
+            r.global_map.Integrate(kf.scan, r.poses[r.next]);
+            r.drivability.Integrate(kf.scan, r.poses[r.next]);
+            if (budget > 0) --budget;
+        }
+        ++r.next;
     }
+    if (r.next < optimised) {
+        out->rebuilding = true;
+        return;
+    }
+    ApplyRebuild(out);
+}
+
+void SpcSlam::ApplyRebuild(OptimisationResult* out) {
+    MapRebuild& r = *rebuild_;
+    const std::size_t optimised = r.poses.size();
+    // Keyframes taken while the maps were rebuilt hang off the newest optimised one: they
+    // move with it (their own edges are relative measurements, for the next optimisation).
+    const Pose2 moved = Se2Compose(r.poses[optimised - 1], Se2Inverse(keyframes_[optimised - 1].pose));
+    for (std::size_t i = 0; i < keyframes_.size(); ++i) {
+        Keyframe& kf = keyframes_[i];
+        const Pose2 pose = i < optimised ? r.poses[i] : Se2Compose(moved, kf.pose);
+        out->largest_vertex_shift_m = std::max(out->largest_vertex_shift_m, Se2Distance(kf.pose, pose));
+        kf.pose = pose;
+        if (i >= optimised) {
+            graph_.AddVertex(kf.id, pose);  // the vertex's estimate, in the new frame
+            if (kf.integrated) {
+                r.global_map.Integrate(kf.scan, pose);
+                r.drivability.Integrate(kf.scan, pose);
+            }
+        }
+    }
+    // The current pose moves with the last keyframe it is relative to.
+    pose_ = Se2Compose(moved, pose_);
+    // With the prior in the map frame the caller moves the EKF to pose_ instead.
+    if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
+    global_map_ = std::move(r.global_map);
+    drivability_ = std::move(r.drivability);
     ++map_revision_;
+    out->applied = true;
+    out->rebuilding = false;
+    out->summary = r.summary;
+    out->keyframes_regenerated = static_cast<int>(keyframes_.size());
+    rebuild_.reset();
 }
 
 Eigen::Matrix3d SpcSlam::RegistrationCovariance() const {

@@ -35,7 +35,8 @@
 // Time: bounded work per revolution (one CC-ICP against the global map, K
 // more at a keyframe; the scene is subsampled to max_icp_points). The graph
 // optimisation and regeneration grow with the number of keyframes and run
-// only after a loop closure. Single-threaded, no I/O, no clock.
+// only after a loop closure; map_rebuild_keyframes_per_call bounds the
+// regeneration's share of one call. Single-threaded, no I/O, no clock.
 
 #include <cstdint>
 #include <memory>
@@ -152,6 +153,14 @@ struct SpcSlamParams {
     // Uncertainty of an accepted registration against the global map (1 sigma), for the EKF.
     double registration_sigma_xy_m = 0.05;
     double registration_sigma_theta_rad = 0.005;
+    // Regeneration after an optimisation (section 2.6) grows with the number of keyframes:
+    // some hundred on the challenge field, far more than a 100 ms rate group can take in one
+    // call. > 0: OptimiseIfPending integrates at most this many keyframe scans per call into
+    // maps of their own, while MapScan goes on against the maps and poses from before, and
+    // the optimised poses, the new maps and the pose correction take effect together once
+    // the maps are complete (OptimisationResult::applied). 0: all at once, in the call that
+    // optimises (offline tools, tests).
+    int map_rebuild_keyframes_per_call = 0;
 };
 
 struct Keyframe {
@@ -199,8 +208,12 @@ struct SlamStepResult {
 };
 
 struct OptimisationResult {
-    bool ran = false;
-    PoseGraphSummary summary;
+    bool ran = false;      // the pose graph was optimised in this call
+    // The optimised poses took effect in this call: keyframes, pose, map_from_odom and
+    // both maps moved together (at once with ran, or when a rebuild completed).
+    bool applied = false;
+    bool rebuilding = false;  // a rebuild is under way after this call
+    PoseGraphSummary summary;  // of the optimisation that ran or was applied
     int keyframes_regenerated = 0;
     double largest_vertex_shift_m = 0.0;
 };
@@ -217,9 +230,12 @@ class SpcSlam {
     // Stage "global mapping": steps 1-5 above without the optimisation.
     SlamStepResult MapScan(const LabelledCloud& cloud, const Pose2& raw_odom);
     // Stage "graph optimisation": optimise and regenerate when a loop closure
-    // is pending (or `force`); ran = false otherwise.
+    // is pending (or `force`); ran = false otherwise. With
+    // map_rebuild_keyframes_per_call > 0 the regeneration is spread over this
+    // and the following calls (see the parameter); `force` finishes it at once.
     OptimisationResult OptimiseIfPending(bool force = false);
     bool optimisation_pending() const { return optimisation_pending_; }
+    bool rebuilding() const { return rebuild_.has_value(); }
 
     // Accessors.
     Pose2 pose() const { return pose_; }
@@ -253,7 +269,17 @@ class SpcSlam {
     void AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_odom,
                      SlamStepResult* result);
     const ScanGridModel& ModelOf(Keyframe& keyframe);
-    void Regenerate();
+    // The maps of an optimisation built a few keyframes per call (map_rebuild_keyframes_per_call).
+    struct MapRebuild {
+        std::vector<Pose2> poses;  // optimised poses of keyframes_[0, poses.size())
+        std::size_t next = 0;      // the next keyframe to integrate
+        GlobalMap global_map;
+        DrivabilityMap drivability;
+        PoseGraphSummary summary;
+    };
+    // Integrates up to `budget` keyframes (any number when negative); applies when complete.
+    void ContinueRebuild(int budget, OptimisationResult* out);
+    void ApplyRebuild(OptimisationResult* out);
     void RecordTrajectory(const LabelledCloud& cloud, SlamStepResult& result);
     // The wheel-slip check of ScanOdometryParams: the caller's odometry pose with the slip
     // taken out; fills result's slip fields.
@@ -286,6 +312,7 @@ class SpcSlam {
     double path_since_accepted_m_ = 0.0;
     double turn_since_accepted_rad_ = 0.0;
     bool optimisation_pending_ = false;
+    std::optional<MapRebuild> rebuild_;
     int loop_closures_ = 0;
     int optimisations_ = 0;
     SlamStepResult last_step_;

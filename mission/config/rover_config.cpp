@@ -134,6 +134,9 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
     s->AddInt("slam.k_nearest", &c->slam.k_nearest, 1, 20, "edges to the K nearest keyframes");
     s->AddDouble("slam.vehicle_height_m", &c->slam.vehicle_height_m, 0.1, 5,
                  "obstacles higher above the ground are overhangs (m)");
+    s->AddInt("slam.map_rebuild_keyframes_per_revolution",
+              &c->slam.map_rebuild_keyframes_per_revolution, 0, 100000,
+              "keyframe scans re-integrated per revolution after an optimisation (0: all at once)");
 
     s->AddBool("perception.enabled", &c->perception.enabled, "run the detection cascade");
     s->AddString("perception.models_dir", &c->perception.models_dir, {},

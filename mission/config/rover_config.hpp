@@ -101,6 +101,8 @@ struct SlamSection {
     double delta_max_m = 20.0;  // a keyframe is forced after this much travel
     int k_nearest = 3;          // edges to the K nearest keyframes
     double vehicle_height_m = 1.0;  // obstacles higher above the ground are overhangs
+    // Keyframe scans re-integrated per lidar revolution after an optimisation (0: all at once).
+    int map_rebuild_keyframes_per_revolution = 20;
 };
 
 // The detection cascade (the paper's section 3) and the camera footprint.
