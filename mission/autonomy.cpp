@@ -182,6 +182,21 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
         planning::Ring ring;
         for (const auto& p : options_.boundary) ring.push_back(p);
         boundary_ring_ = ring;
+        // The maps cover the field and the lidar's reach beyond it from the start: growing
+        // them in a revolution copied every cell (up to 420 ms on nsrrc, 5 deadline misses).
+        Eigen::Vector2d lo = options_.boundary.front(), hi = lo;
+        for (const auto& p : options_.boundary) {
+            lo = lo.cwiseMin(p);
+            hi = hi.cwiseMax(p);
+        }
+        const double reach_m = slam_.params().local_map.max_range_m;
+        if (!slam_.ReserveMapExtent(lo.x() - reach_m, lo.y() - reach_m, hi.x() + reach_m,
+                                    hi.y() + reach_m)) {
+            log_->Log(hal::LogLevel::kWarning, "slam",
+                      "the field (%.0f m x %.0f m) and the lidar's reach are more than the map's "
+                      "side cap: the maps grow as the rover drives",
+                      hi.x() - lo.x(), hi.y() - lo.y());
+        }
     }
     if (options_.truth) {
         constexpr double kCoverageCell_m = 0.25;

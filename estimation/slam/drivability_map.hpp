@@ -82,6 +82,8 @@ class DrivabilityMap {
 
     void Integrate(const ScanCloud& scan, const Pose2& pose);
     void Clear();
+    // As GlobalMap::Reserve.
+    bool Reserve(double x_min_m, double y_min_m, double x_max_m, double y_max_m);
 
     Drivability StateOf(const DrivabilityCell& cell) const;
     Drivability StateAt(double x_m, double y_m) const;  // unknown outside the grid

@@ -84,8 +84,12 @@ class GlobalMap {
 
     // Integrates a scan at `pose` (scan frame -> map frame).
     void Integrate(const ScanCloud& scan, const Pose2& pose);
-    // Forgets every cell (before a regeneration).
+    // Forgets every cell (before a regeneration), keeping the extent.
     void Clear();
+    // Allocates the cells of the box [x_min, x_max] x [y_min, y_max] (map frame) now, so
+    // that integrating scans inside it never grows the grid (a growth copies every cell:
+    // some hundred milliseconds on the challenge field). False when over the side cap.
+    bool Reserve(double x_min_m, double y_min_m, double x_max_m, double y_max_m);
 
     // The model clouds and kd-trees, rebuilt here when the map changed.
     const IcpModel& Model();

@@ -1,6 +1,7 @@
 #include "estimation/slam/spc_slam.hpp"
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <limits>
 
@@ -378,6 +379,19 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
     if (!out.summary.solved) return out;
     MapRebuild rebuild{{}, 0, GlobalMap(params_.global_map),
                        DrivabilityMap(params_.global_map, params_.drivability), out.summary};
+    if (spare_global_map_ && spare_drivability_) {
+        rebuild.global_map = std::move(*spare_global_map_);
+        rebuild.drivability = std::move(*spare_drivability_);
+        rebuild.global_map.Clear();
+        rebuild.drivability.Clear();
+        spare_global_map_.reset();
+        spare_drivability_.reset();
+    } else if (reserved_) {
+        rebuild.global_map.Reserve(reserved_->x_min_m, reserved_->y_min_m, reserved_->x_max_m,
+                                   reserved_->y_max_m);
+        rebuild.drivability.Reserve(reserved_->x_min_m, reserved_->y_min_m, reserved_->x_max_m,
+                                    reserved_->y_max_m);
+    }
     rebuild.poses.reserve(keyframes_.size());
     for (const Keyframe& kf : keyframes_) {
         const auto it = graph_.vertices().find(kf.id);
@@ -387,6 +401,21 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
     const bool spread = params_.map_rebuild_keyframes_per_call > 0 && !force;
     ContinueRebuild(spread ? params_.map_rebuild_keyframes_per_call : -1, &out);
     return out;
+}
+
+bool SpcSlam::ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, double y_max_m) {
+    const GlobalMapParams& g = params_.global_map;
+    const double side_m = g.max_cells_per_side * g.cell_size_m;
+    if (!(x_max_m >= x_min_m && y_max_m >= y_min_m) || x_max_m - x_min_m >= side_m ||
+        y_max_m - y_min_m >= side_m) {
+        return false;
+    }
+    if (!global_map_.Reserve(x_min_m, y_min_m, x_max_m, y_max_m) ||
+        !drivability_.Reserve(x_min_m, y_min_m, x_max_m, y_max_m)) {
+        return false;
+    }
+    reserved_ = Extent{x_min_m, y_min_m, x_max_m, y_max_m};
+    return true;
 }
 
 void SpcSlam::ContinueRebuild(int budget, OptimisationResult* out) {
@@ -431,8 +460,10 @@ void SpcSlam::ApplyRebuild(OptimisationResult* out) {
     pose_ = Se2Compose(moved, pose_);
     // With the prior in the map frame the caller moves the EKF to pose_ instead.
     if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
-    global_map_ = std::move(r.global_map);
-    drivability_ = std::move(r.drivability);
+    std::swap(global_map_, r.global_map);
+    std::swap(drivability_, r.drivability);
+    spare_global_map_.emplace(std::move(r.global_map));
+    spare_drivability_.emplace(std::move(r.drivability));
     ++map_revision_;
     out->applied = true;
     out->rebuilding = false;

@@ -237,6 +237,12 @@ class SpcSlam {
     bool optimisation_pending() const { return optimisation_pending_; }
     bool rebuilding() const { return rebuild_.has_value(); }
 
+    // Allocates both maps over the box [x_min, x_max] x [y_min, y_max] of the map frame
+    // (the field and the lidar's reach beyond it) before the run, so that no revolution
+    // pays for growing them; the maps of a rebuild get the same extent. False when the box
+    // is over GlobalMapParams::max_cells_per_side (nothing is then reserved).
+    bool ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, double y_max_m);
+
     // Accessors.
     Pose2 pose() const { return pose_; }
     // map <- the caller's odometry frame (the slip correction included).
@@ -313,6 +319,14 @@ class SpcSlam {
     double turn_since_accepted_rad_ = 0.0;
     bool optimisation_pending_ = false;
     std::optional<MapRebuild> rebuild_;
+    // The maps before the last applied rebuild, cleared and reused by the next one (their
+    // cells are allocated already).
+    std::optional<GlobalMap> spare_global_map_;
+    std::optional<DrivabilityMap> spare_drivability_;
+    struct Extent {
+        double x_min_m, y_min_m, x_max_m, y_max_m;
+    };
+    std::optional<Extent> reserved_;
     int loop_closures_ = 0;
     int optimisations_ = 0;
     SlamStepResult last_step_;

@@ -132,3 +132,46 @@ TEST(MapRebuild, KeyframesTakenDuringTheRebuildMoveWithTheOptimisedOnes) {
 
 }  // namespace
 }  // namespace forager::estimation::slam
+
+namespace forager::estimation::slam {
+namespace {
+
+TEST(MapRebuild, AReservedExtentIsAllocatedOnceAndKeptThroughRebuilds) {
+    // Given the maps reserved over the square's field and 60 m beyond it
+    DriftedSquare square;
+    std::mt19937 rng(3);
+    SpcSlam slam(DeadReckoning(3));
+    ASSERT_TRUE(slam.ReserveMapExtent(-60.0, -60.0, 140.0, 140.0));
+    const auto& grid = slam.global_map().grid();
+    const int x0 = grid.x0(), y0 = grid.y0(), width = grid.width(), height = grid.height();
+    EXPECT_GE(width * 0.5, 200.0);
+    const cv::Size raster = slam.DrivabilityRaster().image.size();
+    // When the whole square is driven, its loops closed and the maps rebuilt
+    int applied = 0;
+    for (std::size_t i = 0; i < square.truth.size(); ++i) {
+        slam.MapScan(SimulateScan(square.caster, square.truth[i], i, rng), square.odometry[i]);
+        applied += slam.OptimiseIfPending().applied;
+    }
+    while (slam.rebuilding()) applied += slam.OptimiseIfPending().applied;
+    ASSERT_GE(applied, 1);
+    // then neither map ever grew: the cells were allocated before the first revolution,
+    const auto& after = slam.global_map().grid();
+    EXPECT_EQ(after.x0(), x0);
+    EXPECT_EQ(after.y0(), y0);
+    EXPECT_EQ(after.width(), width);
+    EXPECT_EQ(after.height(), height);
+    EXPECT_EQ(slam.DrivabilityRaster().image.size(), raster);
+    // and the maps hold what the rover saw.
+    EXPECT_GT(slam.global_map().obstacle_cells(), 100u);
+}
+
+TEST(MapRebuild, AnExtentOverTheSideCapIsRefusedAndNothingReserved) {
+    SpcSlam slam;
+    const double side_m = slam.params().global_map.max_cells_per_side * slam.params().global_map.cell_size_m;
+    EXPECT_FALSE(slam.ReserveMapExtent(0.0, 0.0, side_m + 1.0, 10.0));
+    EXPECT_TRUE(slam.global_map().grid().empty());
+    EXPECT_FALSE(slam.ReserveMapExtent(10.0, 0.0, 0.0, 10.0)) << "an empty box";
+}
+
+}  // namespace
+}  // namespace forager::estimation::slam
