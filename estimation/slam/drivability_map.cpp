@@ -32,6 +32,12 @@ void DrivabilityMap::Clear() {
     ++revision_;
 }
 
+void DrivabilityMap::ResetToExtentOf(const DrivabilityMap& other) {
+    grid_.ResetToExtentOf(other.grid_);
+    scan_stamp_ = 0;
+    ++revision_;
+}
+
 bool DrivabilityMap::Reserve(double x_min_m, double y_min_m, double x_max_m, double y_max_m) {
     const double res = grid_.resolution_m();
     return grid_.Cover(CellCoord(x_min_m, res), CellCoord(y_min_m, res), CellCoord(x_max_m, res),

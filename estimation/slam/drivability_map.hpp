@@ -82,6 +82,8 @@ class DrivabilityMap {
 
     void Integrate(const ScanCloud& scan, const Pose2& pose);
     void Clear();
+    // Empty, over exactly the other map's extent (a map rebuilt beside it).
+    void ResetToExtentOf(const DrivabilityMap& other);
     // As GlobalMap::Reserve.
     bool Reserve(double x_min_m, double y_min_m, double x_max_m, double y_max_m);
 

@@ -51,6 +51,13 @@ void GlobalMap::Clear() {
     ++revision_;
 }
 
+void GlobalMap::ResetToExtentOf(const GlobalMap& other) {
+    grid_.ResetToExtentOf(other.grid_);
+    obstacle_cells_ = 0;
+    scan_stamp_ = 0;
+    ++revision_;
+}
+
 bool GlobalMap::Reserve(double x_min_m, double y_min_m, double x_max_m, double y_max_m) {
     const double res = params_.cell_size_m;
     return grid_.Cover(CellCoord(x_min_m, res), CellCoord(y_min_m, res), CellCoord(x_max_m, res),

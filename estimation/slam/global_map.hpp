@@ -86,6 +86,8 @@ class GlobalMap {
     void Integrate(const ScanCloud& scan, const Pose2& pose);
     // Forgets every cell (before a regeneration), keeping the extent.
     void Clear();
+    // Empty, over exactly the other map's extent (a map rebuilt beside it).
+    void ResetToExtentOf(const GlobalMap& other);
     // Allocates the cells of the box [x_min, x_max] x [y_min, y_max] (map frame) now, so
     // that integrating scans inside it never grows the grid (a growth copies every cell:
     // some hundred milliseconds on the challenge field). False when over the side cap.

@@ -64,6 +64,16 @@ class GrowingGrid {
     // Resets every cell, keeping the extent.
     void ClearCells() { std::fill(cells_.begin(), cells_.end(), Cell{}); }
 
+    // Fresh cells over exactly another grid's extent, allocated in one step.
+    template <typename OtherCell>
+    void ResetToExtentOf(const GrowingGrid<OtherCell>& other) {
+        cells_.assign(static_cast<std::size_t>(other.width()) * other.height(), Cell{});
+        x0_ = other.x0();
+        y0_ = other.y0();
+        width_ = other.width();
+        height_ = other.height();
+    }
+
   private:
     void Resize(int nx0, int ny0, int w, int h) {
         std::vector<Cell> grown(static_cast<std::size_t>(w) * h);

@@ -386,11 +386,11 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
         rebuild.drivability.Clear();
         spare_global_map_.reset();
         spare_drivability_.reset();
-    } else if (reserved_) {
-        rebuild.global_map.Reserve(reserved_->x_min_m, reserved_->y_min_m, reserved_->x_max_m,
-                                   reserved_->y_max_m);
-        rebuild.drivability.Reserve(reserved_->x_min_m, reserved_->y_min_m, reserved_->x_max_m,
-                                    reserved_->y_max_m);
+    } else {
+        // The first rebuild: empty maps of the live ones' extent, allocated in one step. Grown scan by scan from nothing, a margin at a time, they copied every cell
+        // at each step (1.07 s in one call on nsrrc).
+        rebuild.global_map.ResetToExtentOf(global_map_);
+        rebuild.drivability.ResetToExtentOf(drivability_);
     }
     rebuild.poses.reserve(keyframes_.size());
     for (const Keyframe& kf : keyframes_) {

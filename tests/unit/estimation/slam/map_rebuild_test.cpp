@@ -58,6 +58,8 @@ TEST(MapRebuild, SpreadOverCallsItEndsWhereTheOptimisationAtOnceEnds) {
 
     // When the spread one is called until its maps are complete
     const Pose2 pose_before = spread.pose();
+    const int width_before = spread.global_map().grid().width();
+    const int height_before = spread.global_map().grid().height();
     const std::uint64_t revision_before = spread.map_revision();
     OptimisationResult first = spread.OptimiseIfPending();
     ASSERT_TRUE(first.ran);
@@ -97,6 +99,10 @@ TEST(MapRebuild, SpreadOverCallsItEndsWhereTheOptimisationAtOnceEnds) {
     EXPECT_EQ(a.origin_y_m, b.origin_y_m);
     EXPECT_EQ(cv::countNonZero(a.image != b.image), 0) << "the same drivability map";
     EXPECT_EQ(spread.global_map().obstacle_cells(), at_once.global_map().obstacle_cells());
+    // The rebuilt map has the extent of the one it replaced (allocated in one step, never
+    // grown scan by scan from nothing).
+    EXPECT_EQ(spread.global_map().grid().width(), width_before);
+    EXPECT_EQ(spread.global_map().grid().height(), height_before);
 }
 
 TEST(MapRebuild, KeyframesTakenDuringTheRebuildMoveWithTheOptimisedOnes) {
