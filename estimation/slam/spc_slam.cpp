@@ -414,7 +414,12 @@ bool SpcSlam::ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, d
         !drivability_.Reserve(x_min_m, y_min_m, x_max_m, y_max_m)) {
         return false;
     }
-    reserved_ = Extent{x_min_m, y_min_m, x_max_m, y_max_m};
+    // The first rebuild's maps too, now rather than in the revolution of a loop closure
+    // (one allocation of the field's cells took 307 ms there on nsrrc).
+    spare_global_map_.emplace(params_.global_map);
+    spare_global_map_->ResetToExtentOf(global_map_);
+    spare_drivability_.emplace(params_.global_map, params_.drivability);
+    spare_drivability_->ResetToExtentOf(drivability_);
     return true;
 }
 

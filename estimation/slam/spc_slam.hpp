@@ -239,7 +239,7 @@ class SpcSlam {
 
     // Allocates both maps over the box [x_min, x_max] x [y_min, y_max] of the map frame
     // (the field and the lidar's reach beyond it) before the run, so that no revolution
-    // pays for growing them; the maps of a rebuild get the same extent. False when the box
+    // pays for growing them; the maps of the first rebuild are allocated here as well. False when the box
     // is over GlobalMapParams::max_cells_per_side (nothing is then reserved).
     bool ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, double y_max_m);
 
@@ -323,10 +323,6 @@ class SpcSlam {
     // cells are allocated already).
     std::optional<GlobalMap> spare_global_map_;
     std::optional<DrivabilityMap> spare_drivability_;
-    struct Extent {
-        double x_min_m, y_min_m, x_max_m, y_max_m;
-    };
-    std::optional<Extent> reserved_;
     int loop_closures_ = 0;
     int optimisations_ = 0;
     SlamStepResult last_step_;
