@@ -387,8 +387,9 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
         spare_global_map_.reset();
         spare_drivability_.reset();
     } else {
-        // The first rebuild: empty maps of the live ones' extent, allocated in one step. Grown scan by scan from nothing, a margin at a time, they copied every cell
-        // at each step (1.07 s in one call on nsrrc).
+        // The first rebuild without a reserved extent: empty maps of the live ones' extent,
+        // allocated in one step. Grown scan by scan from nothing, a margin at a time, they
+        // copied every cell at each step (1.07 s in one call on nsrrc).
         rebuild.global_map.ResetToExtentOf(global_map_);
         rebuild.drivability.ResetToExtentOf(drivability_);
     }
