@@ -179,16 +179,12 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     state_machine_ = MissionStateMachine(mp);
 
     if (options_.boundary.size() >= 3) {
-        planning::Ring ring;
-        for (const auto& p : options_.boundary) ring.push_back(p);
-        boundary_ring_ = ring;
+        boundary_ring_ = planning::Ring(options_.boundary.begin(), options_.boundary.end());
+        boundary_box_ = planning::BoundingBox(*boundary_ring_);
         // The maps cover the field and the lidar's reach beyond it from the start: growing
         // them in a revolution copied every cell (up to 420 ms on nsrrc, 5 deadline misses).
-        Eigen::Vector2d lo = options_.boundary.front(), hi = lo;
-        for (const auto& p : options_.boundary) {
-            lo = lo.cwiseMin(p);
-            hi = hi.cwiseMax(p);
-        }
+        const Eigen::Vector2d& lo = boundary_box_.min;
+        const Eigen::Vector2d& hi = boundary_box_.max;
         const double reach_m = slam_.params().local_map.max_range_m;
         if (!slam_.ReserveMapExtent(lo.x() - reach_m, lo.y() - reach_m, hi.x() + reach_m,
                                     hi.y() + reach_m)) {
@@ -830,19 +826,17 @@ void Autonomy::MarkBlocked(const std::vector<Eigen::Vector2d>& places,
 planning::OccupancyGrid Autonomy::PlanningGridWithBoundary(
     const estimation::slam::DrivabilityImage& raster) const {
     planning::OccupancyGrid map = PlanningGrid(raster);
-    if (options_.boundary.size() < 3) {
+    if (!boundary_ring_) {
         MarkBlocked(blocked_places_, &map);
         return map;
     }
     // The boundary reaches beyond what the lidar has seen: the grid covers
     // both, unseen cells drivable.
-    Eigen::Vector2d lo = map.origin_m, hi = map.origin_m + map.resolution_m *
-                                                              Eigen::Vector2d(map.free.cols,
-                                                                              map.free.rows);
-    for (const auto& p : options_.boundary) {
-        lo = lo.cwiseMin(p - Eigen::Vector2d(2, 2));
-        hi = hi.cwiseMax(p + Eigen::Vector2d(2, 2));
-    }
+    const Eigen::Vector2d margin(2.0, 2.0);
+    const Eigen::Vector2d lo = map.origin_m.cwiseMin(boundary_box_.min - margin);
+    const Eigen::Vector2d hi =
+        (map.origin_m + map.resolution_m * Eigen::Vector2d(map.free.cols, map.free.rows))
+            .cwiseMax(boundary_box_.max + margin);
     const double res = map.resolution_m;
     const int dc = static_cast<int>(std::ceil((map.origin_m.x() - lo.x()) / res));
     const int dr = static_cast<int>(std::ceil((map.origin_m.y() - lo.y()) / res));

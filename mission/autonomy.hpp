@@ -54,6 +54,7 @@
 #include "mission/rover.hpp"
 #include "mission/run_report.hpp"
 #include "perception/cascade.hpp"
+#include "planning/polygons/polygon.hpp"
 #include "planning/replanning/coverage_replanner.hpp"
 
 namespace forager::mission {
@@ -347,6 +348,7 @@ class Autonomy final : public RoverListener {
     bool replan_now_ = false;                     // a stall: replan at once, current sector too
     std::uint64_t replans_ = 0;
     std::optional<planning::Ring> boundary_ring_;
+    planning::Box boundary_box_;  // of boundary_ring_, when there is one
 };
 
 }  // namespace forager::mission

@@ -377,40 +377,44 @@ OptimisationResult SpcSlam::OptimiseIfPending(bool force) {
     out.ran = true;
     ++optimisations_;
     if (!out.summary.solved) return out;
-    MapRebuild rebuild{{}, 0, GlobalMap(params_.global_map),
-                       DrivabilityMap(params_.global_map, params_.drivability), out.summary};
-    if (spare_global_map_ && spare_drivability_) {
-        rebuild.global_map = std::move(*spare_global_map_);
-        rebuild.drivability = std::move(*spare_drivability_);
-        rebuild.global_map.Clear();
-        rebuild.drivability.Clear();
-        spare_global_map_.reset();
-        spare_drivability_.reset();
-    } else {
-        // The first rebuild without a reserved extent: empty maps of the live ones' extent,
-        // allocated in one step. Grown scan by scan from nothing, a margin at a time, they
-        // copied every cell at each step (1.07 s in one call on nsrrc).
-        rebuild.global_map.ResetToExtentOf(global_map_);
-        rebuild.drivability.ResetToExtentOf(drivability_);
-    }
-    rebuild.poses.reserve(keyframes_.size());
+    std::vector<Pose2> poses;
+    poses.reserve(keyframes_.size());
     for (const Keyframe& kf : keyframes_) {
         const auto it = graph_.vertices().find(kf.id);
-        rebuild.poses.push_back(it == graph_.vertices().end() ? kf.pose : it->second);
+        poses.push_back(it == graph_.vertices().end() ? kf.pose : it->second);
     }
-    rebuild_.emplace(std::move(rebuild));
+    auto [global_map, drivability] = TakeRebuildMaps();
+    rebuild_.emplace(MapRebuild{std::move(poses), 0, std::move(global_map),
+                                std::move(drivability), out.summary});
     const bool spread = params_.map_rebuild_keyframes_per_call > 0 && !force;
     ContinueRebuild(spread ? params_.map_rebuild_keyframes_per_call : -1, &out);
     return out;
 }
 
-bool SpcSlam::ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, double y_max_m) {
-    const GlobalMapParams& g = params_.global_map;
-    const double side_m = g.max_cells_per_side * g.cell_size_m;
-    if (!(x_max_m >= x_min_m && y_max_m >= y_min_m) || x_max_m - x_min_m >= side_m ||
-        y_max_m - y_min_m >= side_m) {
-        return false;
+std::pair<GlobalMap, DrivabilityMap> SpcSlam::TakeRebuildMaps() {
+    if (spare_global_map_ && spare_drivability_) {
+        std::pair<GlobalMap, DrivabilityMap> maps{std::move(*spare_global_map_),
+                                                  std::move(*spare_drivability_)};
+        spare_global_map_.reset();
+        spare_drivability_.reset();
+        maps.first.Clear();
+        maps.second.Clear();
+        return maps;
     }
+    // The first rebuild without a reserved extent: empty maps of the live ones' extent,
+    // allocated in one step. Grown scan by scan from nothing, a margin at a time, they
+    // copied every cell at each step (1.07 s in one call on nsrrc).
+    std::pair<GlobalMap, DrivabilityMap> maps{
+        GlobalMap(params_.global_map), DrivabilityMap(params_.global_map, params_.drivability)};
+    maps.first.ResetToExtentOf(global_map_);
+    maps.second.ResetToExtentOf(drivability_);
+    return maps;
+}
+
+bool SpcSlam::ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, double y_max_m) {
+    if (!(x_max_m >= x_min_m && y_max_m >= y_min_m)) return false;
+    // The two maps share the grid parameters, so the global map's refusal (the side cap)
+    // comes first and leaves both untouched.
     if (!global_map_.Reserve(x_min_m, y_min_m, x_max_m, y_max_m) ||
         !drivability_.Reserve(x_min_m, y_min_m, x_max_m, y_max_m)) {
         return false;

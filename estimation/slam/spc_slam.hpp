@@ -41,6 +41,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "estimation/ground/labelled_cloud.hpp"
@@ -283,6 +284,9 @@ class SpcSlam {
         DrivabilityMap drivability;
         PoseGraphSummary summary;
     };
+    // The maps a rebuild integrates into: the spares of the last one, cleared, or empty maps
+    // over the live maps' extent.
+    std::pair<GlobalMap, DrivabilityMap> TakeRebuildMaps();
     // Integrates up to `budget` keyframes (any number when negative); applies when complete.
     void ContinueRebuild(int budget, OptimisationResult* out);
     void ApplyRebuild(OptimisationResult* out);
