@@ -213,8 +213,15 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
     plan.lower_bound_m = CoverageLowerBound(plan.free_area_m2, config_.pitch_m);
     if (plan.region.outer.size() < 3 || !(plan.free_area_m2 > 0.0)) return plan;
 
+    // Small holes are driven round, not decomposed around.
+    AbsorbedObstacles absorbed =
+        AbsorbSmallObstacles(plan.region, config_.absorb_obstacle_diameter_per_pitch * config_.pitch_m,
+                             config_.absorb_clearance_m);
+    plan.decomposed_region = std::move(absorbed.region);
+    plan.absorbed_hulls = std::move(absorbed.hulls);
+
     // 4.3: convex sectors.
-    plan.decomposition = GreedyCutDecompose(plan.region, config_.decomposition);
+    plan.decomposition = GreedyCutDecompose(plan.decomposed_region, config_.decomposition);
     const Decomposition& d = plan.decomposition;
     const int ns = static_cast<int>(d.sectors.size());
     if (ns == 0) return plan;
@@ -323,6 +330,22 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
             }
         }
         plan.visits.push_back(std::move(visit));
+    }
+    if (!plan.absorbed_hulls.empty()) {
+        // Each visit's sweep spans [first, next transit start): carried through the detours.
+        std::vector<std::size_t> marks;
+        for (const SectorVisit& visit : plan.visits) {
+            marks.push_back(visit.first_waypoint);
+            marks.push_back(visit.last_waypoint + 1);
+        }
+        plan.waypoints = DetourAroundHulls(plan.waypoints, plan.absorbed_hulls, &marks);
+        const std::size_t last_index = plan.waypoints.empty() ? 0 : plan.waypoints.size() - 1;
+        for (std::size_t v = 0; v < plan.visits.size(); ++v) {
+            SectorVisit& visit = plan.visits[v];
+            visit.first_waypoint = std::min(marks[2 * v], last_index);
+            visit.last_waypoint = std::clamp(marks[2 * v + 1], visit.first_waypoint + 1,
+                                             last_index + 1) - 1;
+        }
     }
     plan.length_m = PolylineLength(plan.waypoints);
     plan.ok = true;

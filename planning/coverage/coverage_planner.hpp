@@ -28,6 +28,7 @@
 #include <optional>
 #include <vector>
 
+#include "planning/coverage/small_obstacles.hpp"
 #include "planning/coverage/sweep.hpp"
 #include "planning/coverage/tsp.hpp"
 #include "planning/decomposition/greedy_cut.hpp"
@@ -50,6 +51,12 @@ struct CoveragePlannerConfig {
     double simplify_per_pitch = 1.0 / 6.0;
     GreedyCutConfig decomposition;
     TspConfig order;
+    // Holes at most this times pitch across, and clear of every other ring by
+    // absorb_clearance_m, are swept over and driven round (small_obstacles.hpp) instead of
+    // decomposed around: each costs the greedy cut a handful of sectors. 0: every hole is
+    // decomposed, as the paper.
+    double absorb_obstacle_diameter_per_pitch = 1.0;
+    double absorb_clearance_m = 0.5;
     // Sector orders tried: the paper's (eq. 17) plus this many minus one with the distance
     // between sector centroids added to break eq. 17's ties; the one whose sweep-graph path is
     // shortest is planned. 1 = the paper's order only.
@@ -68,6 +75,10 @@ struct SectorVisit {
 struct CoveragePlan {
     bool ok = false;          // false: no free space to cover
     PolygonWithHoles region;  // the free space planned over (configuration space)
+    // region without the small holes the path drives round (absorbed_hulls): what
+    // `decomposition` tiles.
+    PolygonWithHoles decomposed_region;
+    std::vector<Ring> absorbed_hulls;  // counter-clockwise convex hulls
     Decomposition decomposition;
     std::vector<int> order;           // sector visit order
     std::vector<SectorVisit> visits;  // in visit order

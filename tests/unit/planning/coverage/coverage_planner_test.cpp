@@ -79,7 +79,7 @@ TEST(CoveragePlanner, RectangleWithFourObstaclesIsCoveredAndCollisionFree) {
     const PolygonWithHoles field = FieldWithFourObstacles();
     const CoveragePlan plan = planner.Plan(field, {5, 5});
     ASSERT_TRUE(plan.ok);
-    EXPECT_TRUE(testing_support::IsConvexTiling(plan.region, plan.decomposition));
+    EXPECT_TRUE(testing_support::IsConvexTiling(plan.decomposed_region, plan.decomposition));
     EXPECT_EQ(plan.order.size(), plan.decomposition.sectors.size());
     EXPECT_EQ(plan.visits.size(), plan.order.size());
     EXPECT_TRUE(plan.waypoints.front().isApprox(Point(5, 5)));
@@ -214,7 +214,7 @@ TEST(CoveragePlanner, RealIndoorMapsAreCovered) {
             CoveragePlanner(config).Plan(grid, std::nullopt, regions[0].outer[0]);
         ASSERT_TRUE(plan.ok);
         EXPECT_NEAR(Area(plan.region), Area(regions[0]), 1e-9);
-        EXPECT_TRUE(testing_support::IsConvexTiling(plan.region, plan.decomposition));
+        EXPECT_TRUE(testing_support::IsConvexTiling(plan.decomposed_region, plan.decomposition));
         EXPECT_TRUE(testing_support::SectorCountWithinBounds(plan.decomposition));
         EXPECT_GE(CoverageOf(plan, 1.0), 0.995);
         EXPECT_TRUE(CollisionFree(plan.region, plan.waypoints));
