@@ -135,6 +135,8 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     planning::ReplannerConfig rp;
     rp.planner.pitch_m = sweep_pitch_m_;
     rp.planner.map.robot_radius_m = config.planning.robot_radius_m;
+    rp.planner.absorb_obstacle_diameter_per_pitch =
+        config.planning.absorb_obstacle_diameter_per_pitch;
     cspace_config_ = rp.planner.map;
     driven_trail_.reserve(32768);  // 16 km of trail before the background task reallocates
     if (config.planning.sweep_pitch_m > 0.0) sweep_pitch_m_ = config.planning.sweep_pitch_m;

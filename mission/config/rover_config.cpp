@@ -154,6 +154,10 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
                  "obstacles grow by this much (m)");
     s->AddDouble("planning.replan_period_s", &c->planning.replan_period_s, 0.5, 3600,
                  "at most one re-plan per this period (s)");
+    s->AddDouble("planning.absorb_obstacle_diameter_per_pitch",
+                 &c->planning.absorb_obstacle_diameter_per_pitch, 0, 10,
+                 "obstacles up to this times the pitch across are driven round, not decomposed "
+                 "around; 0: all decomposed");
 
     s->AddBool("recording.enabled", &c->recording.enabled,
                "forager run records every raw stream into <run folder>/recording");
