@@ -24,14 +24,6 @@ pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 
-execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}"
-                OUTPUT_VARIABLE FORAGER_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT FORAGER_GIT_COMMIT)
-    set(FORAGER_GIT_COMMIT "unknown")
-endif()
-
 if(FORAGER_BUILD_TESTS)
     enable_testing()
     find_package(GTest REQUIRED)
