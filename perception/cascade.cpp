@@ -21,14 +21,10 @@ Eigen::Vector2d ToModelPixel(const drivers::camera::Intrinsics& in, const cv::Si
     return p;
 }
 
-}  // namespace
-
-double MetresPerPixel(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
-                      const Eigen::Vector2d& pixel, double ground_z_m,
-                      double max_ground_distance_m) {
-    const auto& in = camera.intrinsics();
-    const Eigen::Vector2d p = ToModelPixel(in, frame_size, pixel);
-    const auto hit = camera.GroundIntersection(p, ground_z_m, max_ground_distance_m);
+// The ground sample distance at a pixel whose ray met the ground at `hit` (or missed it).
+double MetresPerPixelAt(const drivers::camera::Intrinsics& in, const cv::Size& frame_size,
+                        const std::optional<drivers::camera::GroundHit>& hit,
+                        double max_ground_distance_m) {
     const double distance_m = hit ? hit->distance_m : max_ground_distance_m;
     // A frame pixel spans width_px / frame width model pixels.
     const double scale = frame_size.width > 0 ? static_cast<double>(in.width_px) / frame_size.width
@@ -36,13 +32,10 @@ double MetresPerPixel(const drivers::camera::CameraModel& camera, const cv::Size
     return distance_m * scale / std::max(in.fx_px, 1e-9);
 }
 
-void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
-            const Eigen::Vector2d& pixel, double ground_z_m, double max_ground_distance_m,
-            Detection* detection) {
-    const auto& in = camera.intrinsics();
-    const Eigen::Vector2d p = ToModelPixel(in, frame_size, pixel);
-    detection->bearing_rad = camera.BearingRad(p).value_or(std::numeric_limits<double>::quiet_NaN());
-    const auto hit = camera.GroundIntersection(p, ground_z_m, max_ground_distance_m);
+void LocateAt(const drivers::camera::CameraModel& camera, const Eigen::Vector2d& model_pixel,
+              const std::optional<drivers::camera::GroundHit>& hit, Detection* detection) {
+    detection->bearing_rad =
+        camera.BearingRad(model_pixel).value_or(std::numeric_limits<double>::quiet_NaN());
     if (hit) {
         detection->range_m = hit->range_m;
         detection->ground_point_base_m = hit->point_m;
@@ -50,6 +43,24 @@ void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_si
         detection->range_m = std::numeric_limits<double>::quiet_NaN();
         detection->ground_point_base_m.reset();
     }
+}
+
+}  // namespace
+
+double MetresPerPixel(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
+                      const Eigen::Vector2d& pixel, double ground_z_m,
+                      double max_ground_distance_m) {
+    const Eigen::Vector2d p = ToModelPixel(camera.intrinsics(), frame_size, pixel);
+    return MetresPerPixelAt(camera.intrinsics(), frame_size,
+                            camera.GroundIntersection(p, ground_z_m, max_ground_distance_m),
+                            max_ground_distance_m);
+}
+
+void Locate(const drivers::camera::CameraModel& camera, const cv::Size& frame_size,
+            const Eigen::Vector2d& pixel, double ground_z_m, double max_ground_distance_m,
+            Detection* detection) {
+    const Eigen::Vector2d p = ToModelPixel(camera.intrinsics(), frame_size, pixel);
+    LocateAt(camera, p, camera.GroundIntersection(p, ground_z_m, max_ground_distance_m), detection);
 }
 
 DetectionCascade::DetectionCascade(const CascadeParams& params, SampleClassifier classifier,
@@ -100,9 +111,13 @@ void DetectionCascade::Detect(const cv::Mat& bgr, int camera_index,
     }
     localizer_.Localize(bgr, saliency_, &t.candidates);
     for (auto& candidate : t.candidates) {
+        // One ground ray per blob centre: its scale for the features, its place if confident.
+        const Eigen::Vector2d centre_px{candidate.centre_x_px, candidate.centre_y_px};
+        const Eigen::Vector2d model_px = ToModelPixel(camera.intrinsics(), bgr.size(), centre_px);
+        const auto hit =
+            camera.GroundIntersection(model_px, params_.ground_z_m, params_.max_ground_distance_m);
         candidate.metres_per_px =
-            MetresPerPixel(camera, bgr.size(), {candidate.centre_x_px, candidate.centre_y_px},
-                           params_.ground_z_m, params_.max_ground_distance_m);
+            MetresPerPixelAt(camera.intrinsics(), bgr.size(), hit, params_.max_ground_distance_m);
         const ClassProbabilities p = Classify(candidate);
         t.probabilities.push_back(p);
         if (p.best == DetectionClass::kBackground || p.best_probability < params_.min_probability) {
@@ -113,9 +128,8 @@ void DetectionCascade::Detect(const cv::Mat& bgr, int camera_index,
         d.detection_class = p.best;
         d.probability = p.best_probability;
         d.box = candidate.box;
-        d.centre_px = {candidate.centre_x_px, candidate.centre_y_px};
-        Locate(camera, bgr.size(), d.centre_px, params_.ground_z_m, params_.max_ground_distance_m,
-               &d);
+        d.centre_px = centre_px;
+        LocateAt(camera, model_px, hit, &d);
         detections->push_back(d);
     }
     std::stable_sort(detections->begin(), detections->end(),
