@@ -36,6 +36,29 @@ int StartSector(const Decomposition& d, const Point& p) {
     return nearest;
 }
 
+// The sectors a sector order may start in: the robot's own (the paper's v_0, 4.5) first, then
+// the nearest of its neighbours in G_s, up to `count` in all; none but the robot's when the
+// robot is outside every sector. From a sliver beside the robot's sector the rest may sweep
+// on without coming back for it.
+std::vector<int> FirstSectors(const Decomposition& d, const SectorGraph& graph, const Point& start,
+                              int robot_sector, int count) {
+    std::vector<std::pair<double, int>> by_distance;
+    const bool inside = Locate(d.SectorRing(static_cast<std::size_t>(robot_sector)), start, 1e-9) !=
+                        Location::kOutside;
+    for (std::size_t s = 0; inside && s < d.sectors.size(); ++s) {
+        if (static_cast<int>(s) == robot_sector || !graph.Adjacent(robot_sector, static_cast<int>(s)))
+            continue;
+        by_distance.emplace_back(DistanceToRing(d.SectorRing(s), start), static_cast<int>(s));
+    }
+    const std::size_t others =
+        std::min(by_distance.size(), static_cast<std::size_t>(std::max(0, count - 1)));
+    std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(others),
+                      by_distance.end());
+    std::vector<int> firsts{robot_sector};
+    for (std::size_t i = 0; i < others; ++i) firsts.push_back(by_distance[i].second);
+    return firsts;
+}
+
 void Append(std::vector<Point>& path, const Point& p) {
     if (path.empty() || (path.back() - p).norm() > 1e-9) path.push_back(p);
 }
@@ -61,16 +84,23 @@ struct SweepGraphSolution {
 
 // Shortest path over G_a for one sector order, layer by layer: layers[i] holds the entry nodes
 // of order[i].
+// `first_via`: empty when the order starts in the robot's sector (the sweep starts from the
+// robot), else the vertices the first sector shares with the robot's sector, through one of
+// which the robot enters it (a straight line inside the robot's convex sector).
 SweepGraphSolution SolveSweepGraph(const Decomposition& d, const SectorGraph& graph,
                                    const std::vector<std::vector<SweepPattern>>& patterns,
-                                   const std::vector<int>& order, const Point& start) {
+                                   const std::vector<int>& order, const Point& start,
+                                   const std::vector<int>& first_via) {
     SweepGraphSolution solution;
     solution.order = order;
     const int ns = static_cast<int>(order.size());
     auto vertex_point = [&](int v) { return d.vertices[static_cast<std::size_t>(v)]; };
     auto& layers = solution.layers;
     layers.assign(static_cast<std::size_t>(ns), {});
-    layers[0].push_back({start, -1, 0.0, -1, 0, -1});
+    if (first_via.empty()) layers[0].push_back({start, -1, 0.0, -1, 0, -1});
+    for (const int v : first_via) {
+        layers[0].push_back({vertex_point(v), v, (vertex_point(v) - start).norm(), -1, 0, -1});
+    }
     for (int i = 0; i + 1 < ns; ++i) {
         const int s = order[static_cast<std::size_t>(i)];
         const int t = order[static_cast<std::size_t>(i + 1)];
@@ -229,11 +259,11 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
     // 4.5: sector order over the augmented metric closure.
     const SectorGraph graph = BuildSectorGraph(d);
     const Eigen::MatrixXd closure = AugmentedMetricClosure(d, graph);
-    const int first = StartSector(d, start);
-    plan.order = SolveHamiltonianPath(closure.unaryExpr([](double c) {
-        return std::isfinite(c) ? c : 1e12;  // unreachable pairs: last resort only
-    }),
-                                      first, config_.order);
+    // unreachable pairs: last resort only
+    const Eigen::MatrixXd finite_closure =
+        closure.unaryExpr([](double c) { return std::isfinite(c) ? c : 1e12; });
+    const std::vector<int> firsts =
+        FirstSectors(d, graph, start, StartSector(d, start), config_.first_sector_candidates);
 
     // 4.6: candidate sweeps per sector.
     std::vector<std::vector<SweepPattern>> patterns(static_cast<std::size_t>(ns));
@@ -253,28 +283,39 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
     // problem with the centroid distance between adjacent sectors breaking eq. 17's ties
     // (every order through adjacent sectors costs 0 there, whatever the sweeps then need);
     // the order whose sweep-graph path (below) is shortest is kept.
-    SweepGraphSolution best;
-    for (int candidate = 0; candidate < std::max(1, config_.order_candidates); ++candidate) {
-        std::vector<int> order = plan.order;
-        if (candidate > 0) {
-            constexpr double kWeights[] = {1.0, 0.3, 3.0};
-            const double weight = kWeights[(candidate - 1) % 3];
-            Eigen::MatrixXd tie_broken =
-                closure.unaryExpr([](double c) { return std::isfinite(c) ? c : 1e12; });
-            for (int a = 0; a < ns; ++a) {
-                for (int b = 0; b < ns; ++b) {
-                    if (a == b) continue;
-                    tie_broken(a, b) += weight * (centroids[static_cast<std::size_t>(a)] -
-                                                  centroids[static_cast<std::size_t>(b)])
-                                                     .norm();
-                }
+    const int order_candidates = std::max(1, config_.order_candidates);
+    std::vector<Eigen::MatrixXd> tie_broken(static_cast<std::size_t>(order_candidates));
+    for (int candidate = 1; candidate < order_candidates; ++candidate) {
+        constexpr double kWeights[] = {1.0, 0.3, 3.0};
+        const double weight = kWeights[(candidate - 1) % 3];
+        Eigen::MatrixXd& cost = tie_broken[static_cast<std::size_t>(candidate)];
+        cost = finite_closure;
+        for (int a = 0; a < ns; ++a) {
+            for (int b = 0; b < ns; ++b) {
+                if (a == b) continue;
+                cost(a, b) += weight * (centroids[static_cast<std::size_t>(a)] -
+                                        centroids[static_cast<std::size_t>(b)])
+                                           .norm();
             }
+        }
+    }
+    SweepGraphSolution best;
+    for (const int first : firsts) {
+        // The tie-broken orders from the robot's own sector only: from the others the paper's
+        // order alone, which is where a sliver beside the robot pays (planning time x1.5, not x3).
+        const int candidates = first == firsts.front() ? order_candidates : 1;
+        for (int candidate = 0; candidate < candidates; ++candidate) {
             TspConfig tsp = config_.order;
             tsp.seed = config_.order.seed + static_cast<std::uint32_t>(candidate);
-            order = SolveHamiltonianPath(tie_broken, first, tsp);
+            const std::vector<int> order = SolveHamiltonianPath(
+                candidate == 0 ? finite_closure : tie_broken[static_cast<std::size_t>(candidate)],
+                first, candidate == 0 ? config_.order : tsp);
+            const std::vector<int> via = first == firsts.front()
+                                             ? std::vector<int>{}
+                                             : graph.SharedVertices(d, firsts.front(), first);
+            SweepGraphSolution solution = SolveSweepGraph(d, graph, patterns, order, start, via);
+            if (solution.total_m < best.total_m) best = std::move(solution);
         }
-        SweepGraphSolution solution = SolveSweepGraph(d, graph, patterns, order, start);
-        if (solution.total_m < best.total_m) best = std::move(solution);
     }
     plan.order = best.order;
     const auto& layers = best.layers;
@@ -300,6 +341,9 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
         SectorVisit visit;
         visit.sector = s;
         visit.entry_vertex = in.vertex;
+        // Where the sector is entered: the last waypoint already, but for a first sector beside
+        // the robot's, the vertex the robot crosses into it by.
+        Append(plan.waypoints, in.point);
         std::size_t pattern = best_last.pattern;
         const Node* out = nullptr;
         if (i + 1 < ns) {

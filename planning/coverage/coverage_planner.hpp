@@ -5,7 +5,8 @@
 //   1. map pre-processing (4.2): FreeSpacePolygons(), robot radius dilation, RDP;
 //   2. decomposition (4.3): GreedyCutDecompose();
 //   3. inter-sector order (4.5): sector graph G_s, vertex graph G_v, augmented metric closure
-//      (eq. 17), Hamiltonian path from the robot's sector (Lin-Kernighan-style heuristic).
+//      (eq. 17), Hamiltonian path from the robot's sector (Lin-Kernighan-style heuristic);
+//      paths from its nearest neighbours in G_s are candidates too (first_sector_candidates).
 //      Eq. 17 prices every step between adjacent sectors at 0, so many orders tie whatever
 //      their sweeps then cost; a few more orders with centroid distances breaking the ties
 //      are tried and the one whose step-4 path is shortest is kept;
@@ -61,6 +62,10 @@ struct CoveragePlannerConfig {
     // between sector centroids added to break eq. 17's ties; the one whose sweep-graph path is
     // shortest is planned. 1 = the paper's order only.
     int order_candidates = 4;
+    // Sectors an order may start in: the robot's own, as the paper (4.5: a path "starting at
+    // v_0"), and the nearest others to the robot, this many in all; each with every order
+    // candidate, the shortest path kept. 1: the robot's sector only.
+    int first_sector_candidates = 3;
 };
 
 struct SectorVisit {

@@ -91,7 +91,9 @@ TEST(CoveragePlanner, RectangleWithFourObstaclesIsCoveredAndCollisionFree) {
 }
 
 TEST(CoveragePlanner, OrderIsAPermutationStartingInTheRobotsSector) {
-    const CoveragePlanner planner;
+    CoveragePlannerConfig config;
+    config.first_sector_candidates = 1;  // the paper's rule: the path starts at v_0
+    const CoveragePlanner planner(config);
     const PolygonWithHoles field = FieldWithFourObstacles();
     const Point start(120, 80);
     const CoveragePlan plan = planner.Plan(field, start);
@@ -127,6 +129,28 @@ TEST(CoveragePlanner, ConsecutiveSectorsAreJoinedThroughSharedVerticesOrRoutes) 
             EXPECT_EQ(a.exit_vertex, b.entry_vertex);
         }
     }
+}
+
+TEST(CoveragePlanner, ASliverBesideTheRobotIsSweptFirstWhenThatIsShorter) {
+    // Given the `rectangle` world's field, whose west edge bends in by 1.5 m (one NCV, cut into
+    // a sliver along that edge), and the robot at its south-west corner inside the big sector,
+    // when orders may also start in the sectors nearest the robot, then the sliver is swept
+    // first and the path is shorter than the paper's order from the robot's sector, which
+    // leaves the sliver to the end and drives back across the field for it.
+    const PolygonWithHoles field{{{0, 0}, {130, 0}, {130, 85}, {0, 85}, {1.5, 50}}, {}};
+    CoveragePlannerConfig config;
+    config.pitch_m = 6.0;
+    CoveragePlannerConfig paper = config;
+    paper.first_sector_candidates = 1;
+    const Point start(3, 3);
+    const CoveragePlan ours = CoveragePlanner(config).Plan(field, start);
+    const CoveragePlan theirs = CoveragePlanner(paper).Plan(field, start);
+    ASSERT_TRUE(ours.ok);
+    ASSERT_TRUE(theirs.ok);
+    ASSERT_EQ(ours.decomposition.sectors.size(), 2u);
+    EXPECT_LT(ours.length_m, theirs.length_m - 20.0) << ours.length_m << " against " << theirs.length_m;
+    EXPECT_GE(CoverageOf(ours, 6.0), 0.995);
+    EXPECT_TRUE(CollisionFree(ours.region, ours.waypoints));
 }
 
 TEST(CoveragePlanner, RandomPolygonsAreCoveredAtSeveralPitches) {
