@@ -9,7 +9,6 @@ RUN_DIR   ?= runs/demo
 # Extra `forager run` options for the demo, e.g. DEMO_ARGS="--world tiny --no-cameras"
 DEMO_ARGS ?=
 FORAGER   := $(BUILD_DIR)/mission/forager
-export FORAGER_GIT_COMMIT := $(shell git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
 
 .PHONY: demo test bench asan fuzz setup configure build clean help
 

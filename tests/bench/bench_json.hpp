@@ -38,10 +38,9 @@ inline std::string MachineDescription() {
     return out.str();
 }
 
-inline std::string GitCommit() {
-    if (const char* env = std::getenv("FORAGER_GIT_COMMIT"); env && *env) return env;
-    return forager::mission::BuildCommit();
-}
+// The commit the benchmark binary was built from (stamped at every build, "-dirty" with local
+// changes): what was measured, whatever the checkout says now.
+inline std::string GitCommit() { return forager::mission::BuildCommit(); }
 
 // Median of a sample (copies; benchmarks are not hot paths).
 inline double Median(std::vector<double> values) {
