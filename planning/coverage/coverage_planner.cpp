@@ -259,9 +259,9 @@ CoveragePlan CoveragePlanner::Plan(const PolygonWithHoles& free_space, const Poi
     // 4.5: sector order over the augmented metric closure.
     const SectorGraph graph = BuildSectorGraph(d);
     const Eigen::MatrixXd closure = AugmentedMetricClosure(d, graph);
-    // unreachable pairs: last resort only
-    const Eigen::MatrixXd finite_closure =
-        closure.unaryExpr([](double c) { return std::isfinite(c) ? c : 1e12; });
+    const Eigen::MatrixXd finite_closure = closure.unaryExpr([](double c) {
+        return std::isfinite(c) ? c : 1e12;  // unreachable pairs: last resort only
+    });
     const std::vector<int> firsts =
         FirstSectors(d, graph, start, StartSector(d, start), config_.first_sector_candidates);
 
