@@ -219,14 +219,13 @@ std::vector<Point> DetourAroundHull(const std::vector<Point>& path, const Ring& 
             out.push_back(b);
             continue;
         }
-        if (clip.edge_in >= 0 && inside && have_entry) {
-            // Entering again while a detour is open (a within the tolerance of the boundary):
-            // that detour ends at a first, so no straight stretch cuts through the hull.
-            const auto [exit, edge] = NearestOnHull(hull, a);
-            close_detour(edge, exit);
-            have_entry = false;
-        }
-        if (clip.edge_in >= 0 && !(inside && !have_entry)) {
+        if (clip.edge_in >= 0) {  // enters on this segment: a detour opens
+            if (have_entry) {
+                // One is open still (a within the tolerance of the boundary): it ends at a
+                // first, so no straight stretch cuts through the hull.
+                const auto [exit, edge] = NearestOnHull(hull, a);
+                close_detour(edge, exit);
+            }
             entry = a + clip.t_in * (b - a);
             entry_edge = clip.edge_in;
             have_entry = true;
