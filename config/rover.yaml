@@ -116,7 +116,10 @@ planning:                      # coverage planning, the paper's section 4
   sweep_pitch_m: 0.0           # 0: from the cameras' footprint (section 5.2)
   robot_radius_m: 0.6          # obstacles grow by this much
   replan_period_s: 10.0        # at most one re-plan per this period
-  absorb_obstacle_diameter_per_pitch: 1.0  # smaller obstacles are driven round, not decomposed
+  # Obstacles up to this many pitches across driven round, not decomposed around. Off on
+  # the rover: on nsrrc its plans drove round rocks and stall marks so closely that the rover
+  # stalled at one place for the rest of the hour (seed 2: 119 stalls, coverage 48 -> 28 %).
+  absorb_obstacle_diameter_per_pitch: 0.0
 
 recording:                     # raw streams of forager run, replayed by forager replay
   enabled: true                # forager run --no-record turns it off

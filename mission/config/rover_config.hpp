@@ -120,8 +120,9 @@ struct PlanningSection {
     double robot_radius_m = 0.6;   // obstacles grow by this much
     double replan_period_s = 10.0; // at most one re-plan per this period
     // Obstacles at most this times the pitch across are swept over and driven round, not
-    // decomposed around (planning/coverage/small_obstacles.hpp); 0: all decomposed.
-    double absorb_obstacle_diameter_per_pitch = 1.0;
+    // decomposed around (planning/coverage/small_obstacles.hpp); 0: all decomposed. Off on the
+    // rover (config/rover.yaml says why); the offline planner's default is 1.
+    double absorb_obstacle_diameter_per_pitch = 0.0;
 };
 
 // The raw recording of `forager run` (<run folder>/recording/, replayed by
