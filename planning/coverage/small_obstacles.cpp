@@ -34,27 +34,13 @@ Ring ConvexHull(Ring points) {
     return hull;
 }
 
-struct Bounds {
-    Point min{0.0, 0.0};
-    Point max{0.0, 0.0};
-    bool Overlaps(const Bounds& o, double margin_m) const {
-        return min.x() <= o.max.x() + margin_m && o.min.x() <= max.x() + margin_m &&
-               min.y() <= o.max.y() + margin_m && o.min.y() <= max.y() + margin_m;
-    }
-};
-
-Bounds BoundsOf(const Point& a, const Point& b) {
-    return {a.cwiseMin(b), a.cwiseMax(b)};
+// Boxes (polygon.hpp's) that come within margin_m of each other.
+bool Overlap(const Box& a, const Box& b, double margin_m) {
+    return a.min.x() <= b.max.x() + margin_m && b.min.x() <= a.max.x() + margin_m &&
+           a.min.y() <= b.max.y() + margin_m && b.min.y() <= a.max.y() + margin_m;
 }
 
-Bounds BoundsOf(const Ring& ring) {
-    Bounds box{ring.front(), ring.front()};
-    for (const Point& p : ring) {
-        box.min = box.min.cwiseMin(p);
-        box.max = box.max.cwiseMax(p);
-    }
-    return box;
-}
+Box SegmentBox(const Point& a, const Point& b) { return {a.cwiseMin(b), a.cwiseMax(b)}; }
 
 double Diameter(const Ring& hull) {
     double best = 0.0;
@@ -73,11 +59,11 @@ double SegmentDistance(const Point& a, const Point& b, const Point& c, const Poi
 }
 
 // True when no edge of `ring` comes within clearance_m of the convex hull or inside it.
-bool ClearOf(const Ring& hull, const Bounds& hull_box, const Ring& ring, double clearance_m) {
+bool ClearOf(const Ring& hull, const Box& hull_box, const Ring& ring, double clearance_m) {
     for (std::size_t i = 0; i < ring.size(); ++i) {
         const Point& c = ring[i];
         const Point& d = ring[(i + 1) % ring.size()];
-        if (!BoundsOf(c, d).Overlaps(hull_box, clearance_m)) continue;
+        if (!Overlap(SegmentBox(c, d), hull_box, clearance_m)) continue;
         if (Locate(hull, c) != Location::kOutside) return false;
         for (std::size_t k = 0; k < hull.size(); ++k) {
             if (SegmentDistance(hull[k], hull[(k + 1) % hull.size()], c, d) < clearance_m) {
@@ -187,7 +173,7 @@ std::vector<Point> DetourAroundHull(const std::vector<Point>& path, const Ring& 
     out.reserve(path.size() + 8);
     index_of->assign(path.size() + 1, 0);
     if (path.empty()) return out;
-    const Bounds hull_box = BoundsOf(hull);
+    const Box hull_box = BoundingBox(hull);
     std::vector<std::size_t> dropped;  // inside a detour: mapped to where it ends
     bool inside = Locate(hull, path.front(), kInsideTolerance_m) == Location::kInside;
     bool have_entry = false;  // inside since a crossing (not since the path's start)
@@ -205,7 +191,7 @@ std::vector<Point> DetourAroundHull(const std::vector<Point>& path, const Ring& 
     for (std::size_t i = 0; i + 1 < path.size(); ++i) {
         const Point& a = path[i];
         const Point& b = path[i + 1];
-        const Clip clip = BoundsOf(a, b).Overlaps(hull_box, 0.0) ? ClipSegment(hull, a, b) : Clip{};
+        const Clip clip = Overlap(SegmentBox(a, b), hull_box, 0.0) ? ClipSegment(hull, a, b) : Clip{};
         if (!clip.hit) {
             if (inside && have_entry) {
                 // Inside by the last crossing yet this segment misses the interior (a on the
@@ -267,7 +253,7 @@ AbsorbedObstacles AbsorbSmallObstacles(const PolygonWithHoles& region, double ma
         Ring hull = hole.size() >= 3 ? ConvexHull(hole) : Ring{};
         bool absorb = hull.size() >= 3 && Diameter(hull) <= max_diameter_m;
         if (absorb) {
-            const Bounds box = BoundsOf(hull);
+            const Box box = BoundingBox(hull);
             absorb = ClearOf(hull, box, region.outer, clearance_m);
             for (std::size_t o = 0; absorb && o < region.holes.size(); ++o) {
                 if (o != h) absorb = ClearOf(hull, box, region.holes[o], clearance_m);
