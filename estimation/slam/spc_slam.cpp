@@ -1,9 +1,9 @@
 #include "estimation/slam/spc_slam.hpp"
 
 #include <algorithm>
-#include <utility>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace forager::estimation::slam {
 
@@ -401,9 +401,12 @@ std::pair<GlobalMap, DrivabilityMap> SpcSlam::TakeRebuildMaps() {
         maps.second.Clear();
         return maps;
     }
-    // The first rebuild without a reserved extent: empty maps of the live ones' extent,
-    // allocated in one step. Grown scan by scan from nothing, a margin at a time, they
-    // copied every cell at each step (1.07 s in one call on nsrrc).
+    // The first rebuild without a reserved extent. Grown scan by scan from nothing, a margin
+    // at a time, its maps copied every cell at each step (1.07 s in one call on nsrrc).
+    return EmptyMapsOverLiveExtent();
+}
+
+std::pair<GlobalMap, DrivabilityMap> SpcSlam::EmptyMapsOverLiveExtent() const {
     std::pair<GlobalMap, DrivabilityMap> maps{
         GlobalMap(params_.global_map), DrivabilityMap(params_.global_map, params_.drivability)};
     maps.first.ResetToExtentOf(global_map_);
@@ -421,10 +424,9 @@ bool SpcSlam::ReserveMapExtent(double x_min_m, double y_min_m, double x_max_m, d
     }
     // The first rebuild's maps too, now rather than in the revolution of a loop closure
     // (one allocation of the field's cells took 307 ms there on nsrrc).
-    spare_global_map_.emplace(params_.global_map);
-    spare_global_map_->ResetToExtentOf(global_map_);
-    spare_drivability_.emplace(params_.global_map, params_.drivability);
-    spare_drivability_->ResetToExtentOf(drivability_);
+    auto [global_map, drivability] = EmptyMapsOverLiveExtent();
+    spare_global_map_.emplace(std::move(global_map));
+    spare_drivability_.emplace(std::move(drivability));
     return true;
 }
 

@@ -287,6 +287,8 @@ class SpcSlam {
     // The maps a rebuild integrates into: the spares of the last one, cleared, or empty maps
     // over the live maps' extent.
     std::pair<GlobalMap, DrivabilityMap> TakeRebuildMaps();
+    // Empty maps over exactly the live maps' extent, each allocated in one step.
+    std::pair<GlobalMap, DrivabilityMap> EmptyMapsOverLiveExtent() const;
     // Integrates up to `budget` keyframes (any number when negative); applies when complete.
     void ContinueRebuild(int budget, OptimisationResult* out);
     void ApplyRebuild(OptimisationResult* out);
