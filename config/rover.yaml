@@ -104,6 +104,8 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   k_nearest: 3                 # edges to the K nearest keyframes
   vehicle_height_m: 1.0        # obstacles higher above the ground are overhangs
   map_rebuild_keyframes_per_revolution: 20  # after an optimisation (0: all at once)
+  confirm_revolutions: 2       # a large correction waits for this many agreeing registrations
+  confirm_tolerance_m: 0.15    # ... agreeing this closely at the rover
 
 perception:                    # detection cascade, the paper's section 3
   enabled: true

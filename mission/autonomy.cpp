@@ -63,6 +63,8 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.keyframes.delta_max_m = config.slam.delta_max_m;
     slam.keyframes.k_nearest = config.slam.k_nearest;
     slam.map_rebuild_keyframes_per_call = config.slam.map_rebuild_keyframes_per_revolution;
+    slam.confirm_revolutions = config.slam.confirm_revolutions;
+    slam.confirm_tolerance_m = config.slam.confirm_tolerance_m;
     return slam;
 }
 
@@ -307,11 +309,13 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
     // One line per revolution: whether CC-ICP's registration was taken, how far it moved the
     // prior, and the scores that decided it (diagnoses map corrections the odometry cannot do).
     log_->Log(hal::LogLevel::kDebug, "slam",
-              "t %.2f reg %s (icp %s, %d corr, rms %.3f m) step %.3f m %.4f rad, eq7 %.3f "
-              "eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f, since %.2f wheels %.3f m lidar "
-              "%.3f m (%d corr)%s%s",
-              ToSeconds(cloud.stamp), r.registration_accepted ? "accepted" : "rejected",
-              r.icp.valid ? "valid" : "invalid", r.icp.correspondences, r.icp.rms_residual_m,
+              "t %.2f reg %s (%d corr, rms %.3f m, icp step %.3f m %.4f rad) step %.3f m "
+              "%.4f rad, eq7 %.3f eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f, since "
+              "%.2f wheels %.3f m lidar %.3f m (%d corr)%s%s",
+              ToSeconds(cloud.stamp), estimation::slam::ToString(r.verdict),
+              r.icp.correspondences, r.icp.rms_residual_m,
+              estimation::slam::Se2Distance(r.registered, r.prior_in_map),
+              estimation::slam::WrapAngle(r.registered.theta_rad - r.prior_in_map.theta_rad),
               estimation::slam::Se2Distance(r.pose, r.prior_in_map),
               estimation::slam::WrapAngle(r.pose.theta_rad - r.prior_in_map.theta_rad),
               r.scores.registration_uncertainty, r.scores.map_uncertainty, r.prior_in_map.x_m,

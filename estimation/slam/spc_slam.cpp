@@ -161,6 +161,9 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
         result.icp = icp_.Register(model, scene, prior_map);
         result.icp.residuals_m.clear();
         const Pose2 registered = result.icp.transform;
+        result.registered = registered;
+        const double step_m = Se2Distance(registered, prior_map);
+        const double step_rad = std::abs(WrapAngle(registered.theta_rad - prior_map.theta_rad));
         double bound_m = params_.max_correction_m, bound_rad = params_.max_correction_rad;
         if (params_.odometry_slip_fraction > 0.0) {
             bound_m = std::min(bound_m,
@@ -172,15 +175,24 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
                                  params_.correction_floor_rad +
                                      params_.odometry_turn_fraction * turn_since_accepted_rad_);
         }
-        const bool within_bounds =
-            Se2Distance(registered, prior_map) <= bound_m &&
-            std::abs(WrapAngle(registered.theta_rad - prior_map.theta_rad)) <= bound_rad;
         // Eq. 4-7 of the registered scan P-bar.
         result.scores = ScoreScan(global_map_.Lookup(), ToMapVoxels(scan, registered),
                                   global_map_.cell_size_m(), params_.scores);
-        result.registration_accepted =
-            result.icp.valid && within_bounds && result.scores.registration_good;
+        if (!result.icp.valid) {
+            result.verdict = RegistrationVerdict::kTooFewCorrespondences;
+        } else if (step_m > bound_m || step_rad > bound_rad) {
+            result.verdict = RegistrationVerdict::kOutOfBounds;
+        } else if (!result.scores.registration_good) {
+            result.verdict = RegistrationVerdict::kUncertain;
+        } else {
+            result.verdict = ConfirmCorrection(registered, prior_odom, step_m, step_rad);
+        }
+        // A failed registration neither confirms nor drops a held correction: in reach of
+        // few obstacles most revolutions fail eq. 7, and real drift must still be taken.
+        result.registration_accepted = result.verdict == RegistrationVerdict::kAccepted;
         if (result.registration_accepted) pose = registered;
+    } else {
+        result.verdict = RegistrationVerdict::kNotApplied;
     }
     if (result.registration_accepted) {
         path_since_accepted_m_ = 0.0;
@@ -209,6 +221,48 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
 
     RecordTrajectory(cloud, result);
     return result;
+}
+
+RegistrationVerdict SpcSlam::ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
+                                               double step_m, double step_rad) {
+    const int needed = params_.confirm_revolutions;
+    const double ordinary_m =
+        params_.confirm_floor_m + params_.confirm_path_fraction * path_since_accepted_m_;
+    const double ordinary_rad =
+        params_.confirm_floor_rad + params_.odometry_turn_fraction * turn_since_accepted_rad_;
+    if (needed <= 0 || (step_m <= ordinary_m && step_rad <= ordinary_rad)) {
+        held_agreements_ = -1;
+        return RegistrationVerdict::kAccepted;
+    }
+    // map <- odometry as this registration has it; compared where it puts the rover now.
+    const Pose2 implied = Se2Compose(registered, Se2Inverse(prior_odom));
+    if (held_agreements_ >= 0) {
+        const Pose2 by_held = Se2Compose(held_correction_, prior_odom);
+        const bool agrees =
+            Se2Distance(by_held, registered) <= params_.confirm_tolerance_m &&
+            std::abs(WrapAngle(by_held.theta_rad - registered.theta_rad)) <=
+                params_.confirm_tolerance_rad;
+        if (agrees && ++held_agreements_ >= needed) {
+            held_agreements_ = -1;
+            return RegistrationVerdict::kAccepted;
+        }
+        if (agrees) return RegistrationVerdict::kAwaitingConfirmation;
+    }
+    held_correction_ = implied;
+    held_agreements_ = 0;
+    return RegistrationVerdict::kAwaitingConfirmation;
+}
+
+const char* ToString(RegistrationVerdict verdict) {
+    switch (verdict) {
+        case RegistrationVerdict::kAccepted: return "accepted";
+        case RegistrationVerdict::kTooFewCorrespondences: return "too few correspondences";
+        case RegistrationVerdict::kOutOfBounds: return "beyond the odometry bound";
+        case RegistrationVerdict::kUncertain: return "uncertain (eq. 7)";
+        case RegistrationVerdict::kAwaitingConfirmation: return "awaiting confirmation";
+        case RegistrationVerdict::kNotApplied: return "not applied";
+    }
+    return "?";
 }
 
 Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
@@ -472,6 +526,7 @@ void SpcSlam::ApplyRebuild(OptimisationResult* out) {
     pose_ = Se2Compose(moved, pose_);
     // With the prior in the map frame the caller moves the EKF to pose_ instead.
     if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
+    held_agreements_ = -1;  // a held correction was against the maps and frame of before
     std::swap(global_map_, r.global_map);
     std::swap(drivability_, r.drivability);
     spare_global_map_.emplace(std::move(r.global_map));

@@ -142,6 +142,26 @@ struct SpcSlamParams {
     double correction_floor_m = 0.1;    // 2 registration sigmas
     double odometry_turn_fraction = 0.25;
     double correction_floor_rad = 0.015;  // 3 registration sigmas
+    // Confirmation of a large correction. Within the bounds above a registration may still be
+    // a wrong CC-ICP minimum: on open ground, against the few rocks in reach (20-70
+    // correspondences), one such registration moved the prior 1.7 m sideways after 2.8 m of
+    // driving, and the keyframe taken there spread the error over the map (simulated nsrrc,
+    // seed 1: ATE 1 m -> 10 m within 130 s). Wheel odometry without slip is wrong by a few
+    // per cent of the path, so a correction larger than confirm_floor_m +
+    // confirm_path_fraction x (path since the last accepted registration), or turning by more
+    // than confirm_floor_rad + odometry_turn_fraction x (turn since then), is held: it is taken
+    // only when confirm_revolutions more registrations that pass every other test, made
+    // from the same prior (the correction not applied), imply the same map <- odometry
+    // correction within confirm_tolerance_m / _rad at the rover, with none between them
+    // implying another. A real drift or slip persists from revolution to revolution, a wrong
+    // minimum moves with the scene. Held revolutions count as rejected.
+    // 0: every registration within the bounds is taken at once.
+    int confirm_revolutions = 2;
+    double confirm_floor_m = 0.3;
+    double confirm_path_fraction = 0.1;
+    double confirm_floor_rad = 0.03;
+    double confirm_tolerance_m = 0.15;
+    double confirm_tolerance_rad = 0.01;
     // false: registrations are computed for nothing, the pose is the prior carried by the
     // first correction (identity) and keyframes come only from delta_max, chained by the
     // prior's motion, never closing a loop: wheel + IMU odometry alone (an ablation).
@@ -184,6 +204,16 @@ struct TrajectoryPoint {
     Pose2 relative_to_anchor;
 };
 
+enum class RegistrationVerdict : std::uint8_t {
+    kAccepted,
+    kTooFewCorrespondences,  // CC-ICP invalid
+    kOutOfBounds,            // moved the prior beyond the odometry consistency bound
+    kUncertain,              // eq. 7 failed
+    kAwaitingConfirmation,   // a large correction held (SpcSlamParams::confirm_revolutions)
+    kNotApplied,             // apply_registrations is off
+};
+const char* ToString(RegistrationVerdict verdict);
+
 struct SlamStepResult {
     Pose2 pose;  // map frame
     Pose2 prior_in_map;  // the prior carried by the correction (the CC-ICP start)
@@ -198,6 +228,9 @@ struct SlamStepResult {
     std::uint64_t map_revision = 0;
     CcIcpResult icp;    // residuals_m left empty
     ScanScores scores;  // of the registered scan against the global map
+    // Whether the registration was taken, and why not (kAccepted on the first revolution).
+    RegistrationVerdict verdict = RegistrationVerdict::kAccepted;
+    Pose2 registered;  // CC-ICP's pose, taken or not
     // Wheel-slip check (ScanOdometryParams): the wheels' and the lidar's motion since the
     // reference scan (lidar < 0: no valid registration against it), and whether the
     // odometry took the lidar's translation at this revolution.
@@ -275,6 +308,11 @@ class SpcSlam {
   private:
     void AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_odom,
                      SlamStepResult* result);
+    // The confirmation rule of SpcSlamParams::confirm_revolutions for a registration that
+    // passed every other test: kAccepted, or kAwaitingConfirmation while a large correction
+    // is held.
+    RegistrationVerdict ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
+                                          double step_m, double step_rad);
     const ScanGridModel& ModelOf(Keyframe& keyframe);
     // The maps of an optimisation built a few keyframes per call (map_rebuild_keyframes_per_call).
     struct MapRebuild {
@@ -323,6 +361,10 @@ class SpcSlam {
     // Odometry motion since the last accepted registration (the consistency bound's budget).
     double path_since_accepted_m_ = 0.0;
     double turn_since_accepted_rad_ = 0.0;
+    // A large correction awaiting confirmation: the map <- odometry correction it implies and
+    // how many registrations in a row have implied it.
+    Pose2 held_correction_;
+    int held_agreements_ = -1;  // < 0: none held
     bool optimisation_pending_ = false;
     std::optional<MapRebuild> rebuild_;
     // The maps before the last applied rebuild, cleared and reused by the next one (their

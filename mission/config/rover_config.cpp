@@ -137,6 +137,10 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
     s->AddInt("slam.map_rebuild_keyframes_per_revolution",
               &c->slam.map_rebuild_keyframes_per_revolution, 0, 100000,
               "keyframe scans re-integrated per revolution after an optimisation (0: all at once)");
+    s->AddInt("slam.confirm_revolutions", &c->slam.confirm_revolutions, 0, 100,
+              "registrations that must agree before a large correction is taken (0: at once)");
+    s->AddDouble("slam.confirm_tolerance_m", &c->slam.confirm_tolerance_m, 0.01, 5,
+                 "how closely they must agree at the rover (m)");
 
     s->AddBool("perception.enabled", &c->perception.enabled, "run the detection cascade");
     s->AddString("perception.models_dir", &c->perception.models_dir, {},

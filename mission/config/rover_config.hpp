@@ -103,6 +103,10 @@ struct SlamSection {
     double vehicle_height_m = 1.0;  // obstacles higher above the ground are overhangs
     // Keyframe scans re-integrated per lidar revolution after an optimisation (0: all at once).
     int map_rebuild_keyframes_per_revolution = 20;
+    // A correction larger than odometry error explains is taken only when this many more
+    // registrations imply it (0: at once); see SpcSlamParams::confirm_revolutions.
+    int confirm_revolutions = 2;
+    double confirm_tolerance_m = 0.15;  // ... agreeing this closely at the rover
 };
 
 // The detection cascade (the paper's section 3) and the camera footprint.

@@ -51,6 +51,7 @@ TEST(SpcSlamOdometryBound, CorrectionTheOdometryCannotExplainIsRefused) {
         std::mt19937 rng(8);
         SpcSlamParams params;
         params.odometry_slip_fraction = slip_fraction;
+        params.confirm_revolutions = 0;  // the bound alone (the confirmation has tests of its own)
         SpcSlam slam(params);
         slam.Process(SimulateScan(caster, start, 0, rng), start);
         slam.Process(SimulateScan(caster, start, 1, rng), start);
