@@ -114,6 +114,7 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   map_rebuild_keyframes_per_revolution: 20  # after an optimisation (0: all at once)
   confirm_revolutions: 2       # a large correction waits for this many agreeing registrations
   confirm_tolerance_m: 0.15    # ... agreeing this closely at the rover
+  learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
 
 perception:                    # detection cascade, the paper's section 3
   enabled: true

@@ -65,6 +65,7 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.map_rebuild_keyframes_per_call = config.slam.map_rebuild_keyframes_per_revolution;
     slam.confirm_revolutions = config.slam.confirm_revolutions;
     slam.confirm_tolerance_m = config.slam.confirm_tolerance_m;
+    slam.odometry_scale.enabled = config.slam.learn_odometry_scale;
     return slam;
 }
 
@@ -311,7 +312,7 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
     log_->Log(hal::LogLevel::kDebug, "slam",
               "t %.2f reg %s (%d corr, rms %.3f m, icp step %.3f m %.4f rad) step %.3f m "
               "%.4f rad, eq7 %.3f eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f, since "
-              "%.2f wheels %.3f m lidar %.3f m (%d corr)%s%s",
+              "%.2f wheels %.3f m lidar %.3f m (%d corr), scale %.4f, odom %.3f %.3f %.4f%s%s",
               ToSeconds(cloud.stamp), estimation::slam::ToString(r.verdict),
               r.icp.correspondences, r.icp.rms_residual_m,
               estimation::slam::Se2Distance(r.registered, r.prior_in_map),
@@ -322,8 +323,8 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
               r.prior_in_map.y_m, r.prior_in_map.theta_rad, r.pose.x_m,
               r.pose.y_m, r.pose.theta_rad, ToSeconds(r.scan_odometry_reference_stamp),
               r.scan_odometry_wheels_m, r.scan_odometry_lidar_m,
-              r.scan_odometry_correspondences, r.wheel_slip ? ", slip" : "",
-              r.keyframe_added ? ", keyframe" : "");
+              r.scan_odometry_correspondences, slam_.odometry_scale(), odom.x_m, odom.y_m, odom.yaw_rad,
+              r.wheel_slip ? ", slip" : "", r.keyframe_added ? ", keyframe" : "");
     if (slam_.params().prior_in_map_frame && r.registration_accepted) {
         correction_queue_.TryPush({r.pose, slam_.RegistrationCovariance(), cloud.stamp});
     }

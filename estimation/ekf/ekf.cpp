@@ -164,7 +164,17 @@ template <int M>
 void Ekf::Update(const Eigen::Matrix<double, M, 1>& innovation,
                  const Eigen::Matrix<double, M, kStates>& h, const Eigen::Matrix<double, M, M>& r) {
     const Eigen::Matrix<double, M, M> s = h * p_ * h.transpose() + r;
-    const Eigen::Matrix<double, kStates, M> k = p_ * h.transpose() * s.inverse();
+    Eigen::Matrix<double, kStates, M> k = p_ * h.transpose() * s.inverse();
+    // Rate rows of the gain only: wheel speeds and the gyro correct the speed, the yaw rate
+    // and the bias, never the integrated pose. With the full gain every rate innovation moved
+    // the pose through its cross-covariance with the rates and the bias, which grows without
+    // bound between SLAM corrections: on a 23-minute simulated nsrrc drive the odometry
+    // stepped sideways by 2.8 cm rms per lidar revolution (up to 0.35 m; 0.38 m rms per 10 s)
+    // while the rover drove straight ahead, and SLAM's prior with it (ATE mean 0.36 m against
+    // 0.16 m with this gain; 0.33 m when the heading row is kept). The price: a bias learnt
+    // late no longer takes back the heading it turned meanwhile. A valid sub-optimal gain, as
+    // for the registrations below; the Joseph form keeps P consistent.
+    k.template topRows<3>().setZero();
     x_ += k * innovation;
     const Covariance ikh = Covariance::Identity() - k * h;
     p_ = ikh * p_ * ikh.transpose() + k * r * k.transpose();  // Joseph form

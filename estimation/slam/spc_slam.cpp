@@ -9,6 +9,10 @@ namespace forager::estimation::slam {
 
 namespace {
 
+// Odometry that is straight wanders this much off its chord (wheel speed noise, a standing
+// rover's jitter) without bending the stretch.
+constexpr double kStraightnessSlackM = 0.05;
+
 Eigen::Matrix3d Information(double sigma_xy_m, double sigma_theta_rad) {
     const double sxy = std::max(1e-4, sigma_xy_m), st = std::max(1e-5, sigma_theta_rad);
     Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
@@ -125,16 +129,30 @@ SlamStepResult SpcSlam::Process(const LabelledCloud& cloud, const Pose2& prior_o
 SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odom) {
     SlamStepResult result;
     ScanCloud scan = local_map_.Prepare(cloud);  // eq. 1-3
-    // From here on "odometry" is the wheels' odometry with the slip the lidar saw taken out.
-    const Pose2 prior_odom = CheckWheelSlip(cloud, raw_odom, &result);
+    // From here on "odometry" is the wheels' odometry with the learnt scale applied and the
+    // slip the lidar saw taken out.
+    const Pose2 prior_odom = CheckWheelSlip(cloud, ScaleOdometry(raw_odom), &result);
     if (have_prior_) {
         const double step_m = Se2Distance(last_prior_, prior_odom);
+        const double raw_step_m = Se2Distance(last_raw_odom_, raw_odom);
         path_m_ += step_m;
         // The consistency bound's budget keeps the larger claim: what the odometry can
         // have got wrong since the last accepted registration.
-        path_since_accepted_m_ += std::max(step_m, Se2Distance(last_raw_odom_, raw_odom));
+        path_since_accepted_m_ += std::max(step_m, raw_step_m);
         turn_since_accepted_rad_ +=
             std::abs(WrapAngle(prior_odom.theta_rad - last_prior_.theta_rad));
+        if (scale_anchor_) {
+            // A scale baseline must be one straight stretch of the wheels' own odometry.
+            ScaleAnchor& a = *scale_anchor_;
+            a.raw_path_m += raw_step_m;
+            const double chord_m = Se2Distance(a.raw_odom, raw_odom);
+            const OdometryScaleParams& sp = params_.odometry_scale;
+            if (std::abs(WrapAngle(raw_odom.theta_rad - a.raw_odom.theta_rad)) >
+                    sp.max_heading_change_rad ||
+                chord_m < sp.min_straightness * a.raw_path_m - kStraightnessSlackM) {
+                scale_anchor_.reset();
+            }
+        }
     }
     last_prior_ = prior_odom;
     last_raw_odom_ = raw_odom;
@@ -195,6 +213,7 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
         result.verdict = RegistrationVerdict::kNotApplied;
     }
     if (result.registration_accepted) {
+        MeasureOdometryScale(pose, raw_odom);
         path_since_accepted_m_ = 0.0;
         turn_since_accepted_rad_ = 0.0;
         if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose, Se2Inverse(prior_odom));
@@ -263,6 +282,45 @@ const char* ToString(RegistrationVerdict verdict) {
         case RegistrationVerdict::kNotApplied: return "not applied";
     }
     return "?";
+}
+
+Pose2 SpcSlam::ScaleOdometry(const Pose2& raw_odom) {
+    if (!params_.odometry_scale.enabled || !params_.apply_registrations ||
+        params_.prior_in_map_frame) {
+        return raw_odom;
+    }
+    if (!have_scaled_) {
+        scaled_odom_ = raw_odom;
+        have_scaled_ = true;
+    } else {
+        const Pose2 step = Se2Between(last_scaled_input_, raw_odom);
+        scaled_odom_ = Se2Compose(scaled_odom_, Pose2{odometry_scale_ * step.x_m,
+                                                      odometry_scale_ * step.y_m, step.theta_rad});
+    }
+    last_scaled_input_ = raw_odom;
+    scaled_from_raw_ = Se2Compose(scaled_odom_, Se2Inverse(raw_odom));
+    return scaled_odom_;
+}
+
+void SpcSlam::MeasureOdometryScale(const Pose2& pose, const Pose2& raw_odom) {
+    const OdometryScaleParams& p = params_.odometry_scale;
+    if (!p.enabled || params_.prior_in_map_frame) return;
+    if (scale_anchor_ && scale_anchor_->raw_path_m < p.min_baseline_m) return;  // not yet
+    if (scale_anchor_) {
+        const double wheels_m = Se2Distance(scale_anchor_->raw_odom, raw_odom);
+        const double measured = Se2Distance(scale_anchor_->pose, pose) / wheels_m;
+        if (std::abs(measured - odometry_scale_) <= p.max_step) {
+            // A running mean of the baselines until they add up to averaging_length_m, then
+            // a moving one over that length (the ground, and with it the slip, changes).
+            const double weight = wheels_m / (wheels_m + odometry_scale_evidence_m_);
+            odometry_scale_ = std::clamp(odometry_scale_ + weight * (measured - odometry_scale_),
+                                         p.min_scale, p.max_scale);
+            odometry_scale_evidence_m_ =
+                std::min(p.averaging_length_m, odometry_scale_evidence_m_ + wheels_m);
+            ++odometry_scale_measurements_;
+        }
+    }
+    scale_anchor_ = ScaleAnchor{pose, raw_odom, 0.0};
 }
 
 Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
@@ -527,6 +585,8 @@ void SpcSlam::ApplyRebuild(OptimisationResult* out) {
     // With the prior in the map frame the caller moves the EKF to pose_ instead.
     if (!params_.prior_in_map_frame) correction_ = Se2Compose(pose_, Se2Inverse(last_prior_));
     held_agreements_ = -1;  // a held correction was against the maps and frame of before
+    // The scale baseline's start moves with the rover (both ends in the new frame).
+    if (scale_anchor_) scale_anchor_->pose = Se2Compose(moved, scale_anchor_->pose);
     std::swap(global_map_, r.global_map);
     std::swap(drivability_, r.drivability);
     spare_global_map_.emplace(std::move(r.global_map));

@@ -113,9 +113,35 @@ struct ScanOdometryParams {
     double slip_tolerance_fraction = 0.1;
 };
 
+// Longitudinal slip of the wheels, learnt. On grass and sand the wheels turn a few per cent
+// more than the rover moves (the simulator: 3 % on green grass, 4 % brown, 8 % sand, 1.5 %
+// noise), so wherever CC-ICP has too little to register on, the prior runs ahead along the
+// motion by that fraction of the path: on simulated nsrrc, 0.8 m over 16 m of open ground,
+// and the forced keyframe there put its scan into the map 1.3 m off. The scale k of the
+// wheels' translation is estimated from pairs of accepted registrations at least
+// min_baseline_m apart along a straight stretch (chord / path >= min_straightness, heading
+// change <= max_heading_change_rad): k_measured = registered displacement / wheel
+// displacement, averaged over the last averaging_length_m of baselines (the first one is
+// taken whole). A k_measured more than max_step off the estimate is refused (a rover held
+// against a rock with its wheels spinning measures nearly 0), and k stays within
+// [min_scale, max_scale]. The odometry the prior comes from then integrates each
+// revolution's wheel motion with its translation times k. With a registration error of
+// 0.2-0.3 m at either end, a 20 m baseline measures k to about 2 %.
+struct OdometryScaleParams {
+    bool enabled = true;
+    double min_baseline_m = 20.0;
+    double min_straightness = 0.98;
+    double max_heading_change_rad = 0.1;
+    double averaging_length_m = 30.0;
+    double max_step = 0.1;
+    double min_scale = 0.8;
+    double max_scale = 1.1;
+};
+
 struct SpcSlamParams {
     LocalMapParams local_map;
     ScanOdometryParams scan_odometry;
+    OdometryScaleParams odometry_scale;
     GlobalMapParams global_map;
     DrivabilityParams drivability;
     CcIcpParams icp;
@@ -279,8 +305,8 @@ class SpcSlam {
 
     // Accessors.
     Pose2 pose() const { return pose_; }
-    // map <- the caller's odometry frame (the slip correction included).
-    Pose2 map_from_odom() const { return Se2Compose(correction_, slip_); }
+    // map <- the caller's odometry frame (the scale and slip corrections included).
+    Pose2 map_from_odom() const { return Se2Compose(correction_, Se2Compose(slip_, scaled_from_raw_)); }
     std::uint64_t map_revision() const { return map_revision_; }
     const GlobalMap& global_map() const { return global_map_; }
     const DrivabilityMap& drivability_map() const { return drivability_; }
@@ -291,6 +317,10 @@ class SpcSlam {
     const std::vector<TrajectoryPoint>& trajectory() const { return trajectory_; }
     // Revolutions whose odometry took the lidar's translation (wheel slip).
     std::uint64_t wheel_slip_revolutions() const { return wheel_slip_revolutions_; }
+    // The learnt scale of the wheels' translation (OdometryScaleParams; 1 until measured) and
+    // how many baselines measured it.
+    double odometry_scale() const { return odometry_scale_; }
+    int odometry_scale_measurements() const { return odometry_scale_measurements_; }
     // The same poses re-expressed through their anchor keyframes' current
     // (optimised) poses.
     std::vector<Pose2> CorrectedTrajectory() const;
@@ -335,6 +365,10 @@ class SpcSlam {
     // taken out; fills result's slip fields.
     Pose2 CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
                          SlamStepResult* result);
+    // The caller's odometry with the learnt scale on its translation (OdometryScaleParams).
+    Pose2 ScaleOdometry(const Pose2& raw_odom);
+    // Measures the scale between the last anchor and this accepted registration.
+    void MeasureOdometryScale(const Pose2& pose, const Pose2& raw_odom);
 
     SpcSlamParams params_;
     LocalMap local_map_;
@@ -347,7 +381,22 @@ class SpcSlam {
     MonotonicTime reference_stamp_{};
     bool have_reference_ = false;
     bool reference_slipped_ = false;  // a slip was seen against the current reference
-    Pose2 slip_;  // slip-corrected odometry <- the caller's odometry
+    Pose2 slip_;  // slip-corrected odometry <- scaled odometry
+    // Scaled odometry (OdometryScaleParams) and its relation to the caller's.
+    Pose2 scaled_odom_;
+    Pose2 scaled_from_raw_;
+    Pose2 last_scaled_input_;
+    bool have_scaled_ = false;
+    double odometry_scale_ = 1.0;
+    int odometry_scale_measurements_ = 0;
+    double odometry_scale_evidence_m_ = 0.0;  // baselines behind the estimate, capped
+    // The accepted registration a scale baseline starts from.
+    struct ScaleAnchor {
+        Pose2 pose;      // map frame
+        Pose2 raw_odom;  // the caller's odometry there
+        double raw_path_m = 0.0;  // the caller's odometry path since it
+    };
+    std::optional<ScaleAnchor> scale_anchor_;
     std::uint64_t wheel_slip_revolutions_ = 0;
     PoseGraph graph_;
     std::vector<Keyframe> keyframes_;

@@ -141,6 +141,8 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
               "registrations that must agree before a large correction is taken (0: at once)");
     s->AddDouble("slam.confirm_tolerance_m", &c->slam.confirm_tolerance_m, 0.01, 5,
                  "how closely they must agree at the rover (m)");
+    s->AddBool("slam.learn_odometry_scale", &c->slam.learn_odometry_scale,
+               "learn the wheels' slip from registrations and scale the odometry by it");
 
     s->AddBool("perception.enabled", &c->perception.enabled, "run the detection cascade");
     s->AddString("perception.models_dir", &c->perception.models_dir, {},

@@ -107,6 +107,8 @@ struct SlamSection {
     // registrations imply it (0: at once); see SpcSlamParams::confirm_revolutions.
     int confirm_revolutions = 2;
     double confirm_tolerance_m = 0.15;  // ... agreeing this closely at the rover
+    // The wheels' translation scale learnt from registrations (SpcSlamParams::odometry_scale).
+    bool learn_odometry_scale = true;
 };
 
 // The detection cascade (the paper's section 3) and the camera footprint.
