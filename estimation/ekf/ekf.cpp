@@ -171,7 +171,7 @@ void Ekf::Update(const Eigen::Matrix<double, M, 1>& innovation,
     // bound between SLAM corrections: on a 23-minute simulated nsrrc drive the odometry
     // stepped sideways by 2.8 cm rms per lidar revolution (up to 0.35 m; 0.38 m rms per 10 s)
     // while the rover drove straight ahead, and SLAM's prior with it (ATE mean 0.36 m against
-    // 0.16 m with this gain; 0.33 m when the heading row is kept). The price: a bias learnt
+    // 0.16 m with this gain; 0.35 m when the heading row is kept). The price: a bias learnt
     // late no longer takes back the heading it turned meanwhile. A valid sub-optimal gain, as
     // for the registrations below; the Joseph form keeps P consistent.
     k.template topRows<3>().setZero();

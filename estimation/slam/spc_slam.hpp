@@ -116,8 +116,8 @@ struct ScanOdometryParams {
 // Longitudinal slip of the wheels, learnt. On grass and sand the wheels turn a few per cent
 // more than the rover moves (the simulator: 3 % on green grass, 4 % brown, 8 % sand, 1.5 %
 // noise), so wherever CC-ICP has too little to register on, the prior runs ahead along the
-// motion by that fraction of the path: on simulated nsrrc, 0.8 m over 16 m of open ground,
-// and the forced keyframe there put its scan into the map 1.3 m off. The scale k of the
+// motion by that fraction of the path, and a keyframe forced there puts its scan into the
+// map that far off. The scale k of the
 // wheels' translation is estimated from pairs of accepted registrations at least
 // min_baseline_m apart along a straight stretch (chord / path >= min_straightness, heading
 // change <= max_heading_change_rad): k_measured = registered displacement / wheel
