@@ -4,6 +4,9 @@
 // IMU's yaw rate, roll and pitch from the IMU (its own attitude solution, or
 // gravity in the accelerometer), corrected by SLAM registrations. No GPS and
 // no magnetometer: the IMU's yaw is ignored, the heading is integrated.
+// Wheel speeds and the gyro correct the speed, the yaw rate and the gyro bias
+// only; the pose is their integral, moved by SLAM corrections alone (why: the
+// gain comment in ekf.cpp).
 //
 // State (odometry frame = the world frame SLAM corrects into; ROS axes):
 //   [x_m, y_m, yaw_rad, speed_m_s, yaw_rate_rad_s, gyro_bias_rad_s]
