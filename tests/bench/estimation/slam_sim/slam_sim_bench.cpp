@@ -16,6 +16,8 @@
 //   keyframes, loop_closures    sweep
 //   ablation.plain_icp.*        sweep with ICP without classes or height gating
 //   ablation.odometry.*         sweep with wheel + IMU odometry alone
+//   ablation.no_odometry_scale.* sweep without the learnt wheel slip (OdometryScaleParams)
+//   ablation.no_confirmation.*  sweep taking every large correction at once
 //   ekf_corrected.*             sweep with the EKF corrected by the registrations
 // Each test merges its keys into bench-slam.json (BenchJson::Merge).
 
@@ -417,6 +419,28 @@ TEST(SlamSimBench, AblationOdometry) {
     bench::BenchJson json("slam");
     json.Set("ablation.odometry.ate_mean_m", r.summary.ate_mean_m);
     json.Set("ablation.odometry.ate_max_m", r.summary.ate_max_m);
+    json.Merge();
+}
+
+TEST(SlamSimBench, AblationNoOdometryScale) {
+    const RunResult r =
+        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->odometry_scale.enabled = false; });
+    Print("no odometry scale", r);
+    ExpectCompleted(r);
+    bench::BenchJson json("slam");
+    json.Set("ablation.no_odometry_scale.ate_mean_m", r.summary.ate_mean_m);
+    json.Set("ablation.no_odometry_scale.ate_max_m", r.summary.ate_max_m);
+    json.Merge();
+}
+
+TEST(SlamSimBench, AblationNoConfirmation) {
+    const RunResult r =
+        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->confirm_revolutions = 0; });
+    Print("no confirmation", r);
+    ExpectCompleted(r);
+    bench::BenchJson json("slam");
+    json.Set("ablation.no_confirmation.ate_mean_m", r.summary.ate_mean_m);
+    json.Set("ablation.no_confirmation.ate_max_m", r.summary.ate_max_m);
     json.Merge();
 }
 
