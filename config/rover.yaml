@@ -104,7 +104,10 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   k_nearest: 3                 # edges to the K nearest keyframes
   vehicle_height_m: 1.0        # obstacles higher above the ground are overhangs
   map_rebuild_keyframes_per_revolution: 20  # after an optimisation (0: all at once)
-  confirm_revolutions: 2       # a large correction waits for this many agreeing registrations
+  # A large correction waits for this many agreeing registrations. Off: at a stall the
+  # spinning wheels move the prior on every revolution, so no two registrations imply the same
+  # correction and none is taken (nsrrc, 3667-3730 s: the pose ran 57 m from the held rover).
+  confirm_revolutions: 0
   confirm_tolerance_m: 0.15    # ... agreeing this closely at the rover
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
 

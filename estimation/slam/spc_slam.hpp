@@ -181,8 +181,10 @@ struct SpcSlamParams {
     // correction within confirm_tolerance_m / _rad at the rover, with none between them
     // implying another. A real drift or slip persists from revolution to revolution, a wrong
     // minimum moves with the scene. Held revolutions count as rejected.
-    // 0: every registration within the bounds is taken at once.
-    int confirm_revolutions = 2;
+    // 0: every registration within the bounds is taken at once (the default: at a stall the
+    // spinning wheels move the prior every revolution, so the implied corrections never agree
+    // and the pose runs away from the held rover; simulated nsrrc, 57 m in 60 s).
+    int confirm_revolutions = 0;
     double confirm_floor_m = 0.3;
     double confirm_path_fraction = 0.1;
     double confirm_floor_rad = 0.03;

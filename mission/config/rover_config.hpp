@@ -105,7 +105,7 @@ struct SlamSection {
     int map_rebuild_keyframes_per_revolution = 20;
     // A correction larger than odometry error explains is taken only when this many more
     // registrations imply it (0: at once); see SpcSlamParams::confirm_revolutions.
-    int confirm_revolutions = 2;
+    int confirm_revolutions = 0;  // off: see config/rover.yaml
     double confirm_tolerance_m = 0.15;  // ... agreeing this closely at the rover
     // The wheels' translation scale learnt from registrations (SpcSlamParams::odometry_scale).
     bool learn_odometry_scale = true;

@@ -17,7 +17,7 @@
 //   ablation.plain_icp.*        sweep with ICP without classes or height gating
 //   ablation.odometry.*         sweep with wheel + IMU odometry alone
 //   ablation.no_odometry_scale.* sweep without the learnt wheel slip (OdometryScaleParams)
-//   ablation.no_confirmation.*  sweep taking every large correction at once
+//   with_confirmation.*         sweep holding large corrections for two agreeing registrations
 //   ekf_corrected.*             sweep with the EKF corrected by the registrations
 // Each test merges its keys into bench-slam.json (BenchJson::Merge).
 
@@ -433,14 +433,14 @@ TEST(SlamSimBench, AblationNoOdometryScale) {
     json.Merge();
 }
 
-TEST(SlamSimBench, AblationNoConfirmation) {
+TEST(SlamSimBench, WithConfirmation) {
     const RunResult r =
-        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->confirm_revolutions = 0; });
-    Print("no confirmation", r);
+        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->confirm_revolutions = 2; });
+    Print("with confirmation", r);
     ExpectCompleted(r);
     bench::BenchJson json("slam");
-    json.Set("ablation.no_confirmation.ate_mean_m", r.summary.ate_mean_m);
-    json.Set("ablation.no_confirmation.ate_max_m", r.summary.ate_max_m);
+    json.Set("with_confirmation.ate_mean_m", r.summary.ate_mean_m);
+    json.Set("with_confirmation.ate_max_m", r.summary.ate_max_m);
     json.Merge();
 }
 
