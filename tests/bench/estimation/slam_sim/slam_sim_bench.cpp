@@ -398,61 +398,43 @@ TEST(SlamSimBench, LoopPath) {
     json.Merge();
 }
 
+// One sweep with `tune` applied: its ATE as <key>.ate_mean_m / <key>.ate_max_m.
+void SweepVariant(const char* label, const std::string& key,
+                  const std::function<void(SpcSlamParams*)>& tune) {
+    const RunResult r = RunOnce(Route::kSweep, tune);
+    Print(label, r);
+    ExpectCompleted(r);
+    bench::BenchJson json("slam");
+    json.Set(key + ".ate_mean_m", r.summary.ate_mean_m);
+    json.Set(key + ".ate_max_m", r.summary.ate_max_m);
+    json.Merge();
+}
+
 TEST(SlamSimBench, AblationPlainIcp) {
-    const RunResult r = RunOnce(Route::kSweep, [](SpcSlamParams* p) {
+    SweepVariant("plain ICP", "ablation.plain_icp", [](SpcSlamParams* p) {
         p->icp.class_constrained = false;
         p->icp.height_gating = false;
     });
-    Print("plain ICP", r);
-    ExpectCompleted(r);
-    bench::BenchJson json("slam");
-    json.Set("ablation.plain_icp.ate_mean_m", r.summary.ate_mean_m);
-    json.Set("ablation.plain_icp.ate_max_m", r.summary.ate_max_m);
-    json.Merge();
 }
 
 TEST(SlamSimBench, AblationOdometry) {
-    const RunResult r =
-        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->apply_registrations = false; });
-    Print("odometry", r);
-    ExpectCompleted(r);
-    bench::BenchJson json("slam");
-    json.Set("ablation.odometry.ate_mean_m", r.summary.ate_mean_m);
-    json.Set("ablation.odometry.ate_max_m", r.summary.ate_max_m);
-    json.Merge();
+    SweepVariant("odometry", "ablation.odometry",
+                 [](SpcSlamParams* p) { p->apply_registrations = false; });
 }
 
 TEST(SlamSimBench, AblationNoOdometryScale) {
-    const RunResult r =
-        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->odometry_scale.enabled = false; });
-    Print("no odometry scale", r);
-    ExpectCompleted(r);
-    bench::BenchJson json("slam");
-    json.Set("ablation.no_odometry_scale.ate_mean_m", r.summary.ate_mean_m);
-    json.Set("ablation.no_odometry_scale.ate_max_m", r.summary.ate_max_m);
-    json.Merge();
+    SweepVariant("no odometry scale", "ablation.no_odometry_scale",
+                 [](SpcSlamParams* p) { p->odometry_scale.enabled = false; });
 }
 
 TEST(SlamSimBench, WithConfirmation) {
-    const RunResult r =
-        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->confirm_revolutions = 2; });
-    Print("with confirmation", r);
-    ExpectCompleted(r);
-    bench::BenchJson json("slam");
-    json.Set("with_confirmation.ate_mean_m", r.summary.ate_mean_m);
-    json.Set("with_confirmation.ate_max_m", r.summary.ate_max_m);
-    json.Merge();
+    SweepVariant("with confirmation", "with_confirmation",
+                 [](SpcSlamParams* p) { p->confirm_revolutions = 2; });
 }
 
 TEST(SlamSimBench, EkfCorrectedBySlam) {
-    const RunResult r =
-        RunOnce(Route::kSweep, [](SpcSlamParams* p) { p->prior_in_map_frame = true; });
-    Print("EKF corrected", r);
-    ExpectCompleted(r);
-    bench::BenchJson json("slam");
-    json.Set("ekf_corrected.ate_mean_m", r.summary.ate_mean_m);
-    json.Set("ekf_corrected.ate_max_m", r.summary.ate_max_m);
-    json.Merge();
+    SweepVariant("EKF corrected", "ekf_corrected",
+                 [](SpcSlamParams* p) { p->prior_in_map_frame = true; });
 }
 
 }  // namespace
