@@ -89,38 +89,38 @@ void ConfigSchema::AddBool(const std::string& key, bool* field, std::string doc)
     Add(key, std::move(p));
 }
 
-void ConfigSchema::AddInt(const std::string& key, std::int64_t* field, std::int64_t min,
-                          std::int64_t max, std::string doc) {
-    Param p;
-    p.doc = std::move(doc);
-    p.apply = [field, min, max](const YAML::Node& n) -> std::string {
+namespace {
+// Both integer widths read the value as 64 bits, so that one out of an int's range is
+// reported as outside the bounds instead of wrapping.
+template <typename Int>
+void BindInt(Int* field, Int min, Int max, std::function<std::string(const YAML::Node&)>* apply,
+             std::function<std::string()>* dump) {
+    *apply = [field, min, max](const YAML::Node& n) -> std::string {
         std::int64_t v;
         if (!ScalarAs(n, &v)) return "expected an integer, got " + Describe(n);
         if (v < min || v > max) {
             return "value " + std::to_string(v) + " is outside [" + std::to_string(min) + ", " +
                    std::to_string(max) + "]";
         }
-        *field = v;
+        *field = static_cast<Int>(v);
         return {};
     };
-    p.dump = [field] { return std::to_string(*field); };
+    *dump = [field] { return std::to_string(*field); };
+}
+}  // namespace
+
+void ConfigSchema::AddInt(const std::string& key, std::int64_t* field, std::int64_t min,
+                          std::int64_t max, std::string doc) {
+    Param p;
+    p.doc = std::move(doc);
+    BindInt(field, min, max, &p.apply, &p.dump);
     Add(key, std::move(p));
 }
 
 void ConfigSchema::AddInt(const std::string& key, int* field, int min, int max, std::string doc) {
     Param p;
     p.doc = std::move(doc);
-    p.apply = [field, min, max](const YAML::Node& n) -> std::string {
-        std::int64_t v;
-        if (!ScalarAs(n, &v)) return "expected an integer, got " + Describe(n);
-        if (v < min || v > max) {
-            return "value " + std::to_string(v) + " is outside [" + std::to_string(min) + ", " +
-                   std::to_string(max) + "]";
-        }
-        *field = static_cast<int>(v);
-        return {};
-    };
-    p.dump = [field] { return std::to_string(*field); };
+    BindInt(field, min, max, &p.apply, &p.dump);
     Add(key, std::move(p));
 }
 
@@ -161,45 +161,6 @@ void ConfigSchema::AddString(const std::string& key, std::string* field,
         return {};
     };
     p.dump = [field] { return "\"" + *field + "\""; };
-    Add(key, std::move(p));
-}
-
-void ConfigSchema::AddDoubleList(const std::string& key, std::vector<double>* field,
-                                 std::size_t min_size, std::size_t max_size, double min, double max,
-                                 std::string doc) {
-    Param p;
-    p.doc = std::move(doc);
-    p.is_sequence = true;
-    p.apply = [field, min_size, max_size, min, max](const YAML::Node& n) -> std::string {
-        if (!n.IsSequence()) return "expected a list of numbers, got " + Describe(n);
-        if (n.size() < min_size || n.size() > max_size) {
-            return "expected " + std::to_string(min_size) +
-                   (max_size != min_size ? " to " + std::to_string(max_size) : std::string()) +
-                   " numbers, got " + std::to_string(n.size());
-        }
-        std::vector<double> values;
-        for (std::size_t i = 0; i < n.size(); ++i) {
-            double v;
-            if (!ScalarAs(n[i], &v) || !std::isfinite(v)) {
-                return "element " + std::to_string(i) + ": expected a number, got " +
-                       Describe(n[i]);
-            }
-            if (v < min || v > max) {
-                return "element " + std::to_string(i) + ": value " + FormatDouble(v) +
-                       " is outside " + RangeText(min, max);
-            }
-            values.push_back(v);
-        }
-        *field = std::move(values);
-        return {};
-    };
-    p.dump = [field] {
-        std::string s = "[";
-        for (std::size_t i = 0; i < field->size(); ++i) {
-            s += (i ? ", " : "") + FormatDouble((*field)[i]);
-        }
-        return s + "]";
-    };
     Add(key, std::move(p));
 }
 

@@ -45,8 +45,6 @@ public:
     // `allowed` empty = any string.
     void AddString(const std::string& key, std::string* field, std::vector<std::string> allowed,
                    std::string doc);
-    void AddDoubleList(const std::string& key, std::vector<double>* field, std::size_t min_size,
-                       std::size_t max_size, double min, double max, std::string doc);
     void AddIntList(const std::string& key, std::vector<int>* field, std::size_t min_size,
                     std::size_t max_size, int min, int max, std::string doc);
 

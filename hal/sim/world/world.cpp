@@ -292,19 +292,45 @@ void GroundRange(const Terrain& t, double x, double y, double yaw, double hl, do
         }
     }
 }
+
+// An object standing on the ground at (x, y) with a round footprint.
+WorldObject RoundObject(ObjectKind kind, Surface surface, double x, double y, double ground_m,
+                        const Eigen::Vector3d& size_m, double footprint_radius_m) {
+    WorldObject o;
+    o.kind = kind;
+    o.position = {x, y, ground_m};
+    o.size_m = size_m;
+    o.colour = PropertiesOf(surface).colour;
+    o.footprint.circle = true;
+    o.footprint.center = {x, y};
+    o.footprint.radius_m = footprint_radius_m;
+    return o;
+}
+
+// An object centred on (x, y), yawed, with a rectangular footprint of the given half extents.
+WorldObject BoxObject(ObjectKind kind, Surface surface, const Eigen::Vector3d& center,
+                      double yaw_rad, const Eigen::Vector3d& size_m, double half_width_m) {
+    WorldObject o;
+    o.kind = kind;
+    o.position = center;
+    o.yaw_rad = yaw_rad;
+    o.size_m = size_m;
+    o.colour = PropertiesOf(surface).colour;
+    o.footprint.circle = false;
+    o.footprint.center = center.head<2>();
+    o.footprint.half_extents = {0.5 * size_m.x(), half_width_m};
+    o.footprint.yaw_rad = yaw_rad;
+    return o;
+}
 }  // namespace
 
 std::uint32_t World::AddTree(double x, double y, double trunk_radius_m, double canopy_radius_m,
                              double canopy_bottom_m, double canopy_depth_m) {
     const double g = terrain_.HeightAt(x, y);
-    WorldObject o;
-    o.kind = ObjectKind::kTree;
-    o.position = {x, y, g};
-    o.size_m = {2.0 * canopy_radius_m, 2.0 * canopy_radius_m, canopy_bottom_m + canopy_depth_m};
-    o.colour = PropertiesOf(Surface::kFoliage).colour;
-    o.footprint.circle = true;
-    o.footprint.center = {x, y};
-    o.footprint.radius_m = trunk_radius_m;
+    WorldObject o = RoundObject(
+        ObjectKind::kTree, Surface::kFoliage, x, y, g,
+        {2.0 * canopy_radius_m, 2.0 * canopy_radius_m, canopy_bottom_m + canopy_depth_m},
+        trunk_radius_m);
     o.blocks_rover = true;
     o.clearance_height_m = canopy_bottom_m;
     const std::uint32_t id = NewObject(o);
@@ -319,15 +345,9 @@ std::uint32_t World::AddTree(double x, double y, double trunk_radius_m, double c
 
 std::uint32_t World::AddShrub(double x, double y, double radius_m, double height_m) {
     const double g = terrain_.HeightAt(x, y);
-    WorldObject o;
-    o.kind = ObjectKind::kShrub;
-    o.position = {x, y, g};
-    o.size_m = {2.0 * radius_m, 2.0 * radius_m, height_m};
-    o.colour = PropertiesOf(Surface::kShrub).colour;
-    o.footprint.circle = true;
-    o.footprint.center = {x, y};
-    o.footprint.radius_m = radius_m;
-    const std::uint32_t id = NewObject(o);
+    const std::uint32_t id = NewObject(RoundObject(ObjectKind::kShrub, Surface::kShrub, x, y, g,
+                                                   {2.0 * radius_m, 2.0 * radius_m, height_m},
+                                                   radius_m));
     // Slightly buried: top at height_m, bottom 10 % below the ground.
     const double semi_z = 0.55 * height_m;
     AddPrimitive(id, Shape::kEllipsoid, Surface::kShrub, {x, y, g + height_m - semi_z},
@@ -339,19 +359,12 @@ std::uint32_t World::AddHedge(double x, double y, double yaw_rad, double length_
                               double height_m) {
     double lo = 0.0, hi = 0.0;
     GroundRange(terrain_, x, y, yaw_rad, 0.5 * length_m, 0.5 * width_m, &lo, &hi);
-    WorldObject o;
-    o.kind = ObjectKind::kHedge;
-    o.position = {x, y, terrain_.HeightAt(x, y)};
-    o.yaw_rad = yaw_rad;
-    o.size_m = {length_m, width_m, height_m};
-    o.colour = PropertiesOf(Surface::kHedge).colour;
-    o.footprint.circle = false;
-    o.footprint.center = {x, y};
-    o.footprint.half_extents = {0.5 * length_m, 0.5 * width_m};
-    o.footprint.yaw_rad = yaw_rad;
-    const std::uint32_t id = NewObject(o);
+    const double g = terrain_.HeightAt(x, y);
+    const std::uint32_t id = NewObject(BoxObject(ObjectKind::kHedge, Surface::kHedge, {x, y, g},
+                                                 yaw_rad, {length_m, width_m, height_m},
+                                                 0.5 * width_m));
     const double bottom = lo - 0.1;
-    const double top = o.position.z() + height_m;
+    const double top = g + height_m;
     AddPrimitive(id, Shape::kBox, Surface::kHedge, {x, y, 0.5 * (bottom + top)},
                  {0.5 * length_m, 0.5 * width_m, 0.5 * (top - bottom)}, yaw_rad);
     return id;
@@ -361,17 +374,9 @@ std::uint32_t World::AddBuilding(double x, double y, double yaw_rad, double leng
                                  double width_m, double height_m) {
     double lo = 0.0, hi = 0.0;
     GroundRange(terrain_, x, y, yaw_rad, 0.5 * length_m, 0.5 * width_m, &lo, &hi);
-    WorldObject o;
-    o.kind = ObjectKind::kBuilding;
-    o.position = {x, y, terrain_.HeightAt(x, y)};
-    o.yaw_rad = yaw_rad;
-    o.size_m = {length_m, width_m, height_m};
-    o.colour = PropertiesOf(Surface::kConcrete).colour;
-    o.footprint.circle = false;
-    o.footprint.center = {x, y};
-    o.footprint.half_extents = {0.5 * length_m, 0.5 * width_m};
-    o.footprint.yaw_rad = yaw_rad;
-    const std::uint32_t id = NewObject(o);
+    const std::uint32_t id = NewObject(
+        BoxObject(ObjectKind::kBuilding, Surface::kConcrete, {x, y, terrain_.HeightAt(x, y)},
+                  yaw_rad, {length_m, width_m, height_m}, 0.5 * width_m));
     const double bottom = lo - 0.2;
     const double top = hi + height_m;
     AddPrimitive(id, Shape::kBox, Surface::kConcrete, {x, y, 0.5 * (bottom + top)},
@@ -381,15 +386,9 @@ std::uint32_t World::AddBuilding(double x, double y, double yaw_rad, double leng
 
 std::uint32_t World::AddRock(double x, double y, double radius_m, double height_m) {
     const double g = terrain_.HeightAt(x, y);
-    WorldObject o;
-    o.kind = ObjectKind::kRock;
-    o.position = {x, y, g};
-    o.size_m = {2.0 * radius_m, 1.6 * radius_m, height_m};
-    o.colour = PropertiesOf(Surface::kRock).colour;
-    o.footprint.circle = true;
-    o.footprint.center = {x, y};
-    o.footprint.radius_m = radius_m;
-    const std::uint32_t id = NewObject(o);
+    const std::uint32_t id = NewObject(RoundObject(ObjectKind::kRock, Surface::kRock, x, y, g,
+                                                   {2.0 * radius_m, 1.6 * radius_m, height_m},
+                                                   radius_m));
     // Half buried: the visible part is the upper half of the ellipsoid.
     AddPrimitive(id, Shape::kEllipsoid, Surface::kRock, {x, y, g},
                  {radius_m, 0.8 * radius_m, height_m}, 0.0);
@@ -401,18 +400,10 @@ std::uint32_t World::AddFence(double x, double y, double yaw_rad, double length_
     constexpr double kPostRadius = 0.04;
     constexpr double kRailHalf = 0.02;
     const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
-    WorldObject o;
-    o.kind = ObjectKind::kFence;
-    o.position = {x + 0.5 * length_m * c, y + 0.5 * length_m * s, 0.0};
-    o.position.z() = terrain_.HeightAt(o.position.x(), o.position.y());
-    o.yaw_rad = yaw_rad;
-    o.size_m = {length_m, 2.0 * kPostRadius, height_m};
-    o.colour = PropertiesOf(Surface::kFenceMetal).colour;
-    o.footprint.circle = false;
-    o.footprint.center = o.position.head<2>();
-    o.footprint.half_extents = {0.5 * length_m, kPostRadius};
-    o.footprint.yaw_rad = yaw_rad;
-    const std::uint32_t id = NewObject(o);
+    const double mid_x = x + 0.5 * length_m * c, mid_y = y + 0.5 * length_m * s;
+    const std::uint32_t id = NewObject(BoxObject(
+        ObjectKind::kFence, Surface::kFenceMetal, {mid_x, mid_y, terrain_.HeightAt(mid_x, mid_y)},
+        yaw_rad, {length_m, 2.0 * kPostRadius, height_m}, kPostRadius));
     const int posts = std::max(2, static_cast<int>(std::ceil(length_m / post_spacing_m)) + 1);
     const double step = length_m / (posts - 1);
     for (int k = 0; k < posts; ++k) {
