@@ -283,6 +283,18 @@ void Autonomy::Ekf(MonotonicTime now) {
     history_slot_.Write(ekf_.history());
     history_slot_camera_.Write(ekf_.history());
     const estimation::EkfState state = ekf_.state();
+    if (state.held != ekf_held_) {
+        ekf_held_ = state.held;
+        if (state.held) {
+            log_->Log(hal::LogLevel::kInfo, "ekf",
+                      "held: the accelerometer felt the rover stop at odometry (%.1f, %.1f) m "
+                      "while its wheels drive on; the odometry stands",
+                      state.x_m, state.y_m);
+        } else {
+            log_->Log(hal::LogLevel::kInfo, "ekf", "free again at odometry (%.1f, %.1f) m",
+                      state.x_m, state.y_m);
+        }
+    }
     ekf_state_slot_.Write(state);
     ekf_state_slot2_.Write(state);
 }
@@ -982,6 +994,7 @@ RunRecord Autonomy::Record() const {
     r.replans = replans_;
     r.stalls = stalls_;
     r.wheel_slip_revolutions = slam_.wheel_slip_revolutions();
+    r.imu_holds = ekf_.counters().holds;
     if (options_.truth) r.true_samples = options_.truth->Samples();
     const estimation::slam::DrivabilityImage raster = slam_.DrivabilityRaster();
     if (!raster.image.empty()) {

@@ -221,6 +221,7 @@ class Autonomy final : public RoverListener {
     // fast group
     estimation::Ekf ekf_;
     bool ekf_started_ = false;
+    bool ekf_held_ = false;  // the EKF's held state last logged
     hal::SpscQueue<WheelSpeedSample, 64> wheel_queue_;  // control -> fast
     hal::SpscQueue<PoseCorrection, 8> correction_queue_;  // lidar -> fast
     hal::LatestValue<estimation::PoseHistory> history_slot_;  // fast -> lidar

@@ -175,7 +175,8 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
       << ",\n  \"deadline_misses\": " << s.deadline_misses << ",\n  \"keyframes\": " << r.keyframes
       << ",\n  \"loop_closures\": " << r.loop_closures << ",\n  \"replans\": " << r.replans
       << ",\n  \"stalls\": " << r.stalls
-      << ",\n  \"wheel_slip_revolutions\": " << r.wheel_slip_revolutions;
+      << ",\n  \"wheel_slip_revolutions\": " << r.wheel_slip_revolutions
+      << ",\n  \"imu_holds\": " << r.imu_holds;
     if (r.false_obstacle_m2 >= 0.0) {
         j << ",\n  \"false_obstacle_m2\": " << Num(r.false_obstacle_m2, 1)
           << ",\n  \"false_obstacle_pct\": " << Num(r.false_obstacle_pct, 2);

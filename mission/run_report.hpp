@@ -86,6 +86,7 @@ struct RunRecord {
     std::uint64_t replans = 0;
     std::uint64_t stalls = 0;  // the rover was held and backed off
     std::uint64_t wheel_slip_revolutions = 0;  // revolutions whose odometry took the lidar's motion
+    std::uint64_t imu_holds = 0;  // the accelerometer felt the rover stop, its wheels driving on
     // True free area the rover's map holds as obstacle, more than 1 m from any
     // true obstacle (mission/coverage_score.hpp); negative without ground truth.
     double false_obstacle_m2 = -1.0;

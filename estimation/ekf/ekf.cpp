@@ -53,7 +53,8 @@ bool SideSpeeds(const double* wheel_rad_s, std::size_t wheel_count, double* left
     return true;
 }
 
-Ekf::Ekf(const EkfParams& params) : params_(params), history_(params.history_max_extrapolation_s) {
+Ekf::Ekf(const EkfParams& params)
+    : params_(params), history_(params.history_max_extrapolation_s), held_(params.held) {
     Reset(Eigen::Isometry2d::Identity(), MonotonicTime{});
     initialized_ = false;
 }
@@ -77,6 +78,7 @@ void Ekf::Reset(const Eigen::Isometry2d& pose, MonotonicTime t) {
     have_attitude_ = false;
     body_rate_rad_s_.setZero();
     history_.Clear();
+    held_.Reset();
     Record();
 }
 
@@ -188,22 +190,32 @@ void Ekf::UpdateWheelOdometry(double left_rad_s, double right_rad_s, MonotonicTi
     AdvanceTo(t);
     const double vl = left_rad_s * params_.wheel_radius_m;
     const double vr = right_rad_s * params_.wheel_radius_m;
-    const double v = 0.5 * (vl + vr);
+    const double wheels_v = 0.5 * (vl + vr);
     const double w = (vr - vl) / (params_.track_width_m * params_.skid_factor);
+    held_.AddWheelSpeed(wheels_v);
+    const bool held = held_.held();
+    const double v = held ? 0.0 : wheels_v;  // a held rover's wheels spin in place
 
     Eigen::Vector2d nu(v - x_[kSpeed], w - x_[kYawRate]);
     Eigen::Matrix<double, 2, kStates> h = Eigen::Matrix<double, 2, kStates>::Zero();
     h(0, kSpeed) = 1.0;
     h(1, kYawRate) = 1.0;
+    const bool standing = std::abs(left_rad_s) < params_.standstill_wheel_rad_s &&
+                          std::abs(right_rad_s) < params_.standstill_wheel_rad_s;
     const double sv =
-        params_.wheel_speed_noise_m_s + params_.wheel_speed_noise_fraction * std::abs(v);
-    const double sw =
-        params_.wheel_yaw_rate_noise_rad_s + params_.wheel_yaw_rate_noise_fraction * std::abs(w);
+        standing || held
+            ? params_.standstill_speed_noise_m_s
+            : params_.wheel_speed_noise_m_s + params_.wheel_speed_noise_fraction * std::abs(v);
+    const double sw = standing ? params_.standstill_yaw_rate_noise_rad_s
+                               : params_.wheel_yaw_rate_noise_rad_s +
+                                     params_.wheel_yaw_rate_noise_fraction * std::abs(w);
     Eigen::Matrix2d r = Eigen::Matrix2d::Zero();
     r(0, 0) = sv * sv;
     r(1, 1) = sw * sw;
     Update<2>(nu, h, r);
     ++counters_.wheel_updates;
+    if (standing) ++counters_.standstill_updates;
+    if (held) ++counters_.held_wheel_updates;
     Record();
 }
 
@@ -277,6 +289,18 @@ void Ekf::UpdateImu(const drivers::microstrain::ImuSample& sample) {
             pitch_rad_ += gain * Wrap(pitch - pitch_rad_);
         }
     }
+    if (sample.has_acceleration && (sample.has_euler || sample.has_orientation)) {
+        // Forward specific force less gravity's part along the rover's x axis (ROS pitch:
+        // positive nose down, where gravity pulls the rover forward). Only with the unit's
+        // own attitude: a pitch taken from the accelerometer holds the very acceleration
+        // the detector looks for (0.1 rad for 1 m/s^2).
+        const double forward_m_s2 = sample.acceleration_m_s2.x() +
+                                    drivers::microstrain::kStandardGravity_m_s2 *
+                                        std::sin(pitch_rad_);
+        const std::uint64_t holds_before = held_.holds();
+        held_.AddAcceleration(forward_m_s2, sample.receive_time);
+        counters_.holds += held_.holds() - holds_before;
+    }
     Record();
 }
 
@@ -349,6 +373,7 @@ EkfState Ekf::state() const {
     s.roll_rad = roll_rad_;
     s.pitch_rad = pitch_rad_;
     s.z_m = z_m_;
+    s.held = held_.held();
     return s;
 }
 

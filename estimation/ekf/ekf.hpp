@@ -27,6 +27,7 @@
 #include <cstdint>
 
 #include "drivers/microstrain/imu_types.hpp"
+#include "estimation/ekf/held_detector.hpp"
 #include "estimation/ekf/pose_history.hpp"
 #include "common/time.hpp"
 
@@ -59,6 +60,17 @@ struct EkfParams {
     double wheel_yaw_rate_noise_rad_s = 0.05;
     double wheel_yaw_rate_noise_fraction = 0.5;
     double gyro_noise_rad_s = 0.005;  // one 100 Hz sample (0.03 deg/s/sqrt(Hz) x sqrt(100 Hz))
+    // Zero-rate update: while every wheel turns slower than standstill_wheel_rad_s the rover
+    // stands, and a skid-steer rover whose wheels stand does not turn either. The yaw rate
+    // and the speed are then known far better than the moving-wheel model says, so the gyro's
+    // bias is learnt within a second of a stop and the integrated heading stands still
+    // instead of turning with the not yet learnt bias.
+    double standstill_wheel_rad_s = 0.02;  // 4 mm/s at the wheel
+    double standstill_speed_noise_m_s = 0.005;
+    double standstill_yaw_rate_noise_rad_s = 0.0005;
+    // A rover held at an obstacle while its wheels spin (held_detector.hpp): its wheel speed
+    // is replaced by a zero-speed measurement (standstill_speed_noise_m_s) while held.
+    HeldDetectorParams held;
 
     // --- initial uncertainty ---
     double initial_position_sigma_m = 0.01;
@@ -100,6 +112,7 @@ struct EkfState {
     double roll_rad = 0.0;
     double pitch_rad = 0.0;
     double z_m = 0.0;  // dead-reckoned from speed and pitch (drifts; deskew only)
+    bool held = false;  // the accelerometer felt the rover stop while its wheels drive on
     Eigen::Isometry2d Pose2d() const;
 };
 
@@ -114,6 +127,9 @@ const char* ToString(CorrectionResult result);
 struct EkfCounters {
     std::uint64_t predictions = 0;
     std::uint64_t wheel_updates = 0;
+    std::uint64_t standstill_updates = 0;  // wheel updates taken as a zero-rate update
+    std::uint64_t held_wheel_updates = 0;  // wheel speeds replaced by zero: the rover held
+    std::uint64_t holds = 0;               // times the rover was found held
     std::uint64_t gyro_updates = 0;
     std::uint64_t attitude_from_imu = 0;
     std::uint64_t attitude_from_accel = 0;
@@ -192,6 +208,7 @@ class Ekf {
     bool have_attitude_ = false;
     Eigen::Vector3d body_rate_rad_s_ = Eigen::Vector3d::Zero();  // latest gyro, base frame
     PoseHistory history_;
+    HeldDetector held_;
     EkfCounters counters_;
 };
 

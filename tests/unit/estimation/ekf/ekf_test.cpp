@@ -102,12 +102,26 @@ TEST(Ekf, GyroBiasIsLearnedWhileStandingStill) {
     ekf.Reset(Eigen::Isometry2d::Identity(), At(0));
     // When the rover stands still (wheels zero) for 30 s
     Drive(&ekf, 0.0, 30.0, 0.0, 0.0, true, 0.004);
-    // Then the bias is estimated and the heading has hardly drifted: what it turned before
-    // the bias was learnt stays (rate measurements do not move the integrated pose), under a
-    // fifth of the 0.12 rad the bias alone would have turned in 30 s
+    // Then the bias is estimated and the heading stands: standing wheels pin the yaw rate
+    // (the zero-rate update), where the bias alone would have turned it 0.12 rad
     const EkfState s = ekf.state();
-    EXPECT_NEAR(s.gyro_bias_rad_s, 0.004, 0.001);
-    EXPECT_NEAR(s.yaw_rad, 0.0, 0.03);
+    EXPECT_NEAR(s.gyro_bias_rad_s, 0.004, 0.0002);
+    EXPECT_NEAR(s.yaw_rad, 0.0, 0.002);
+    EXPECT_GT(ekf.counters().standstill_updates, 1000u);
+}
+
+TEST(Ekf, OneSecondAtRestLearnsTheBiasForTheDriveAfter) {
+    // Given the same biased gyro, and the rover at rest for only the 1.3 s of its start-up
+    Ekf ekf;
+    ekf.Reset(Eigen::Isometry2d::Identity(), At(0));
+    Drive(&ekf, 0.0, 1.3, 0.0, 0.0, true, 0.004);
+    EXPECT_NEAR(ekf.state().gyro_bias_rad_s, 0.004, 0.001);
+    // When it then drives straight for 60 s at 1 m/s
+    Drive(&ekf, 1.3, 60.0, 1.0, 0.0, true, 0.004);
+    // Then the heading has turned by under 0.01 rad, where the bias alone turns it 0.24 rad
+    // (measured 0.003 rad and 0.11 m sideways; without the zero-rate update 0.028 rad, 1.3 m)
+    EXPECT_NEAR(ekf.state().yaw_rad, 0.0, 0.01);
+    EXPECT_NEAR(ekf.state().y_m, 0.0, 0.3);
 }
 
 TEST(Ekf, RollAndPitchFromTheImuAttitude) {
