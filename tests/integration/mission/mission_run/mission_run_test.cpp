@@ -65,6 +65,7 @@ TEST(MissionRun, RoverStoppedByARockTheMapCannotSeeBacksOffAndDrivesRoundIt) {
 
     EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
     EXPECT_GE(ReportNumber(report, "stalls"), 1.0) << "the rover ran into a rock";
+    EXPECT_GE(ReportNumber(report, "imu_holds"), 1.0) << "and the accelerometer felt it stop";
     EXPECT_GE(ReportNumber(report, "coverage_pct"), 90.0) << "and drove on round it";
     EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0);
     EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "spinning wheels did not drag the pose";
