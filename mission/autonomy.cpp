@@ -893,6 +893,33 @@ void Autonomy::Replanning(MonotonicTime now) {
             path_slot_.Write(order);
             log_->Log(hal::LogLevel::kInfo, "planning", "scripted path: %zu waypoints, %.0f m",
                       published_path_.size(), Length(published_path_));
+        } else if (replan_now_ && latest_raster_ &&
+                   background_drive_.coverage_path_revision == path_revision_) {
+            // A stall on the script: the rest of it driven round what blocked the rover. A
+            // scripted path is fixed in the map frame, so where that frame has drifted it can
+            // run through an obstacle; without the detour the rover ran into the same one
+            // until the time ran out (the odometry-only ablation of the SLAM bench, 186
+            // stalls at one tree).
+            replan_now_ = false;
+            planning::OccupancyGrid grid = PlanningGridWithBoundary(*latest_raster_);
+            planning::OccupancyGrid cspace = planning::ConfigurationSpace(grid, cspace_config_);
+            planning::OpenDrivenTrail(driven_trail_, kTrailMaxStep_m, &cspace);
+            planning::PathRepairStats stats;
+            published_path_ = planning::DetourObstacles(
+                cspace,
+                Subpath(published_path_, background_drive_.coverage_progress_m,
+                        Length(published_path_)),
+                replanner_.config().repair, &stats);
+            ++path_revision_;
+            ++replans_;
+            PathOrder order;
+            order.path = std::make_shared<const std::vector<Eigen::Vector2d>>(published_path_);
+            order.revision = path_revision_;
+            path_slot_.Write(order);
+            log_->Log(hal::LogLevel::kInfo, "planning",
+                      "scripted path after a stall: %d detours, %d stretches kept blocked, %.0f m "
+                      "left",
+                      stats.detours, stats.unrepaired, Length(published_path_));
         } else if (background_drive_.coverage_path_revision == path_revision_ &&
                    background_drive_.coverage_arrived) {
             coverage_done_slot_.Write(true);

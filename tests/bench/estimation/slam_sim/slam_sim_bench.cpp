@@ -223,7 +223,7 @@ RunResult RunOnce(Route route, const std::function<void(SpcSlamParams*)>& tune) 
     sim_options.render_cameras = false;
     std::unique_ptr<Backend> backend = MakeSimBackend(config, sim_options);
     hal::Hal* hal = &backend->hal();
-    hal::Logger log(hal->clock.get(), hal::LogLevel::kWarning);
+    hal::Logger log(hal->clock.get(), std::getenv("SLAM_SIM_INFO") ? hal::LogLevel::kInfo : hal::LogLevel::kWarning);
 
     const hal::sim::World& world = backend->world->world();
     const std::optional<Path> world_path =
