@@ -531,9 +531,17 @@ void Autonomy::Drive(MonotonicTime now) {
                 first.class_id = drive_order_.servo_start->class_id;
                 servo_.Start(first, pose, now);
             }
+            const bool was_approaching = servo_.state() == control::ServoState::kApproaching;
             const control::ServoOutput out = servo_.Update(pose, now);
             twist = out.twist;
             status.servo_target = out.target;
+            const bool blocked = out.state == control::ServoState::kGaveUp &&
+                                 out.give_up == control::ServoGiveUp::kBlocked;
+            if (blocked && was_approaching) {
+                // As a stall on the coverage path: what held the rover is marked for the
+                // planner, and the rover backs off before it drives on.
+                MarkStall(pose, now, "approach blocked");
+            }
             switch (out.state) {
                 case control::ServoState::kApproaching:
                     status.servo = ServoOutcome::kTracking;
@@ -542,7 +550,7 @@ void Autonomy::Drive(MonotonicTime now) {
                     status.servo = ServoOutcome::kArrived;
                     break;
                 case control::ServoState::kGaveUp:
-                    status.servo = ServoOutcome::kGaveUp;
+                    status.servo = blocked ? ServoOutcome::kBlocked : ServoOutcome::kGaveUp;
                     break;
                 default:
                     status.servo = ServoOutcome::kNone;
@@ -602,17 +610,7 @@ void Autonomy::Drive(MonotonicTime now) {
         stall_anchor_time_ = now;
         stall_commanded_m_ = 0.0;
     }
-    if (stalled) {
-        const Eigen::Vector2d blocked =
-            pose.Position() + kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad),
-                                                                std::sin(pose.yaw_rad));
-        blocked_queue_.TryPush(blocked);
-        backoff_until_ = now + FromSeconds(kBackoffTime_s);
-        ++stalls_;
-        log_->Log(hal::LogLevel::kWarning, "drive",
-                  "stalled at (%.1f, %.1f) m: backing off, (%.1f, %.1f) m marked blocked",
-                  pose.x_m, pose.y_m, blocked.x(), blocked.y());
-    }
+    if (stalled) MarkStall(pose, now, "stalled");
 
     control::WheelCommand command = commander_.Step(twist, kControlPeriod_s);
     const RoverStatus& rs = rover_->status();
@@ -634,6 +632,18 @@ void Autonomy::Drive(MonotonicTime now) {
     status.pose = pose;
     drive_status_slot_.Write(status);
     drive_status_bg_slot_.Write(status);
+}
+
+void Autonomy::MarkStall(const control::PlanarPose& pose, MonotonicTime now, const char* what) {
+    const Eigen::Vector2d blocked =
+        pose.Position() +
+        kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad), std::sin(pose.yaw_rad));
+    blocked_queue_.TryPush(blocked);
+    backoff_until_ = now + FromSeconds(kBackoffTime_s);
+    ++stalls_;
+    log_->Log(hal::LogLevel::kWarning, "drive",
+              "%s at (%.1f, %.1f) m: backing off, (%.1f, %.1f) m marked blocked", what, pose.x_m,
+              pose.y_m, blocked.x(), blocked.y());
 }
 
 void Autonomy::OnOtherCanFrame(const hal::CanFrame& frame) {

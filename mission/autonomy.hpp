@@ -192,6 +192,8 @@ class Autonomy final : public RoverListener {
 
     void Ekf(MonotonicTime now);
     void Drive(MonotonicTime now);
+    // What held the rover (kBlockedAhead_m ahead) to the planner, a back-off, and a count.
+    void MarkStall(const control::PlanarPose& pose, MonotonicTime now, const char* what);
     void LocalMapping(MonotonicTime now);
     void GlobalMapping(MonotonicTime now);
     void GraphOptimisation(MonotonicTime now);

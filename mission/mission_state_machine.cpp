@@ -175,6 +175,9 @@ MissionCommand MissionStateMachine::Step(const MissionInputs& in) {
             } else if (in.servo == ServoOutcome::kGaveUp) {
                 given_up_.push_back(target_->position_m);
                 Enter(MissionState::kExplore, in.now, "approach timed out: place marked");
+            } else if (in.servo == ServoOutcome::kBlocked) {
+                given_up_.push_back(target_->position_m);
+                Enter(MissionState::kExplore, in.now, "approach blocked: place marked");
             } else if (auto reason = ReturnHomeReason(in);
                        reason && reason->rfind("time budget", 0) == 0) {
                 given_up_.push_back(target_->position_m);

@@ -38,7 +38,8 @@ const char* ToString(MissionState state);
 enum class DriveMode : std::uint8_t { kStop, kFollowCoverage, kServo, kGoHome };
 const char* ToString(DriveMode mode);
 
-enum class ServoOutcome : std::uint8_t { kNone, kTracking, kArrived, kGaveUp };
+// kGaveUp: time-out or target lost; kBlocked: the rover stopped making progress (held).
+enum class ServoOutcome : std::uint8_t { kNone, kTracking, kArrived, kGaveUp, kBlocked };
 enum class CollectOutcome : std::uint8_t { kNone, kPending, kCollected, kFailed };
 
 // A confident detection, already placed in the map frame by the caller.

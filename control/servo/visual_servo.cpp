@@ -28,6 +28,8 @@ const char* ToString(ServoGiveUp reason) {
             return "timeout";
         case ServoGiveUp::kLost:
             return "lost";
+        case ServoGiveUp::kBlocked:
+            return "blocked";
     }
     return "?";
 }
@@ -70,6 +72,11 @@ bool VisualServo::Start(const ServoObservation& first, const PlanarPose& pose, M
     give_up_ = ServoGiveUp::kNone;
     start_time_ = now;
     last_seen_ = first.time;
+    progress_anchor_ = pose.Position();
+    progress_anchor_time_ = now;
+    last_update_time_ = now;
+    last_linear_m_s_ = 0.0;
+    commanded_m_ = 0.0;
     ++counters_.accepted;
     return true;
 }
@@ -123,11 +130,27 @@ ServoOutput VisualServo::Update(const PlanarPose& pose, MonotonicTime now) {
     out.remaining_m = distance - (params_.front_offset_m + params_.pickup_distance_m);
     if (state_ != ServoState::kApproaching) return out;
 
+    // Only forward commands count: backing up from an overshoot and turning on the spot
+    // are meant to make little net progress.
+    commanded_m_ += std::max(0.0, last_linear_m_s_) * std::max(0.0, ToSeconds(now - last_update_time_));
+    last_update_time_ = now;
+    bool blocked = false;
+    if (ToSeconds(now - progress_anchor_time_) >= params_.blocked_window_s) {
+        const double moved_m = (pose.Position() - progress_anchor_).norm();
+        blocked = commanded_m_ >= params_.blocked_min_commanded_m &&
+                  moved_m < params_.blocked_progress_fraction * commanded_m_;
+        progress_anchor_ = pose.Position();
+        progress_anchor_time_ = now;
+        commanded_m_ = 0.0;
+    }
+
     const bool far = distance > params_.blind_range_m;
     if (ToSeconds(now - start_time_) > params_.timeout_s) {
         give_up_ = ServoGiveUp::kTimeout;
     } else if (far && ToSeconds(now - last_seen_) > params_.lost_timeout_s) {
         give_up_ = ServoGiveUp::kLost;
+    } else if (blocked) {
+        give_up_ = ServoGiveUp::kBlocked;
     }
     if (give_up_ != ServoGiveUp::kNone) {
         state_ = ServoState::kGaveUp;
@@ -136,6 +159,7 @@ ServoOutput VisualServo::Update(const PlanarPose& pose, MonotonicTime now) {
         return out;
     }
 
+    last_linear_m_s_ = 0.0;  // until a forward command below
     const double heading = out.bearing_rad;
     // Approaching, the stop is where the remaining distance reaches zero (the creeping speed
     // moves under 2 mm per step); backing up, anywhere within the tolerance.
@@ -157,6 +181,7 @@ ServoOutput VisualServo::Update(const PlanarPose& pose, MonotonicTime now) {
     // Too close (overshoot, or the sample first seen nearer than the pick-up distance): back up.
     out.twist.linear_m_s = out.remaining_m > 0.0 ? v : -std::min(v, params_.min_speed_m_s);
     if (out.remaining_m < 0.0) out.twist.angular_rad_s = 0.0;
+    last_linear_m_s_ = out.twist.linear_m_s;
     return out;
 }
 

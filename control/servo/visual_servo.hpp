@@ -4,9 +4,11 @@
 // observations, each taken with the rover pose at its time), so frames without a detection,
 // or the sample leaving the camera's view in the last metre, do not lose it. The rover turns
 // towards the estimate and drives until the sample centre is pickup_distance_m in front of
-// its front edge, slowing down on the way. It gives up after timeout_s, or when no
+// its front edge, slowing down on the way. It gives up after timeout_s, when no
 // observation has confirmed the target for lost_timeout_s while still farther than
-// blind_range_m, and reports the estimated place so the mission can mark it.
+// blind_range_m, or when the rover is blocked (over blocked_window_s it moved less than
+// blocked_progress_fraction of what it was told to drive: a rock the sample sits on, or a
+// rock taken for a sample), and reports the estimated place so the mission can mark it.
 //
 // Observations are control's own type; the mission converts perception's detections
 // (camera bearing and range -> base_link) and passes the pose at the detection's time.
@@ -49,6 +51,12 @@ struct VisualServoParams {
     double timeout_s = 60.0;  // the whole approach
     double lost_timeout_s = 8.0;  // no accepted observation for this long while far: give up
     double blind_range_m = 1.6;   // closer than this the sample may be out of view: keep going
+    // Blocked: judged per window, the net move of the pose against the forward distance
+    // commanded in it. In the demo a rover pressed against a rock taken for a stone for the
+    // whole 60 s time-out, its wheels spinning.
+    double blocked_window_s = 3.0;
+    double blocked_min_commanded_m = 0.2;     // windows with less commanded are not judged
+    double blocked_progress_fraction = 0.25;  // moved less than this x commanded: blocked
 };
 
 enum class ServoState : std::uint8_t {
@@ -59,7 +67,7 @@ enum class ServoState : std::uint8_t {
 };
 const char* ToString(ServoState state);
 
-enum class ServoGiveUp : std::uint8_t { kNone, kTimeout, kLost };
+enum class ServoGiveUp : std::uint8_t { kNone, kTimeout, kLost, kBlocked };
 const char* ToString(ServoGiveUp reason);
 
 struct ServoOutput {
@@ -114,6 +122,12 @@ class VisualServo {
     int class_id_ = -1;
     MonotonicTime start_time_{};
     MonotonicTime last_seen_{};
+    // Progress watch (blocked): the window's start, and the forward distance commanded since.
+    Point progress_anchor_{0.0, 0.0};
+    MonotonicTime progress_anchor_time_{};
+    MonotonicTime last_update_time_{};
+    double last_linear_m_s_ = 0.0;
+    double commanded_m_ = 0.0;
     ServoCounters counters_;
 };
 

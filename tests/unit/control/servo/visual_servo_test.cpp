@@ -138,6 +138,43 @@ TEST(VisualServo, GivesUpWhenTheTargetIsNotSeenAgainWhileFar) {
     EXPECT_LT((r.last.target - sample).norm(), 1.0);
 }
 
+TEST(VisualServo, GivesUpWithinSecondsWhenARockHoldsTheRover) {
+    // Given a sample 8 m ahead and a rock 3 m ahead that the rover cannot drive past: its
+    // wheels turn, it stays where it is (as the demo's rover did at a rock taken for a stone)
+    const Point sample(8.0, 0.0);
+    VisualServo servo;
+    UnicycleSim sim;
+    Camera camera;
+    ServoOutput out;
+    double contact_s = -1.0;
+    for (int step = 0; sim.t_s < 60.0; ++step) {
+        if (step % 3 == 0) {
+            if (const auto o = camera.See(sim.pose, sample, sim.t_s)) {
+                if (servo.state() == ServoState::kIdle) {
+                    servo.Start(*o, sim.pose, o->time);
+                } else {
+                    servo.Observe(*o, sim.pose);
+                }
+            }
+        }
+        out = servo.Update(sim.pose, TimeFromSeconds(sim.t_s));
+        if (out.state == ServoState::kGaveUp) break;
+        sim.Step(out.twist);
+        if (sim.pose.x_m > 3.0) {
+            sim.pose.x_m = 3.0;
+            if (contact_s < 0.0) contact_s = sim.t_s;
+        }
+    }
+    // Then it gives up as blocked two windows after the contact at the latest, long before
+    // the 60 s time-out, and reports the place it was heading for
+    ASSERT_GT(contact_s, 0.0);
+    EXPECT_EQ(out.state, ServoState::kGaveUp);
+    EXPECT_EQ(out.give_up, ServoGiveUp::kBlocked);
+    EXPECT_LT(sim.t_s - contact_s, 2.0 * VisualServoParams{}.blocked_window_s + 0.1);
+    EXPECT_LT((out.target - sample).norm(), 0.5);
+    EXPECT_EQ(out.twist.linear_m_s, 0.0);
+}
+
 TEST(VisualServo, IgnoresUnconfidentOtherClassAndFarAwayObservations) {
     VisualServo servo;
     ServoObservation o;

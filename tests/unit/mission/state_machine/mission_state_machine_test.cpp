@@ -119,6 +119,24 @@ TEST(MissionStateMachine, GivenUpPlacesAreNotApproachedAgain) {
     EXPECT_EQ(m.state(), MissionState::kExplore);
 }
 
+TEST(MissionStateMachine, ABlockedApproachMarksThePlaceAndExploresOn) {
+    MissionStateMachine m = Exploring();
+    MissionInputs in = At(2.0);
+    in.sightings = {Sighting(5, 5)};
+    m.Step(in);
+    ASSERT_EQ(m.state(), MissionState::kApproach);
+    in = At(6.0);
+    in.servo = ServoOutcome::kBlocked;
+    m.Step(in);
+    EXPECT_EQ(m.state(), MissionState::kExplore);
+    ASSERT_EQ(m.given_up().size(), 1u);
+    EXPECT_NEAR(m.given_up()[0].x(), 5.0, 1e-9);
+    in = At(7.0);
+    in.sightings = {Sighting(5.1, 5.0)};
+    m.Step(in);
+    EXPECT_EQ(m.state(), MissionState::kExplore);
+}
+
 TEST(MissionStateMachine, AsksTheCollectorOnlyOnceTheRoverIsAtRest) {
     MissionStateMachine m = Exploring();
     MissionInputs in = At(2.0);
