@@ -814,6 +814,12 @@ void Autonomy::RequestHomePath(const control::PlanarPose& pose, MonotonicTime no
     home_request_slot_.Write(HomeRequest{++home_request_sequence_, pose.Position()});
 }
 
+planning::OccupancyGrid Autonomy::DrivableSpace(const planning::OccupancyGrid& grid) const {
+    planning::OccupancyGrid cspace = planning::ConfigurationSpace(grid, cspace_config_);
+    planning::OpenDrivenTrail(driven_trail_, kTrailMaxStep_m, &cspace);
+    return cspace;
+}
+
 void Autonomy::PlanHomeIfAsked() {
     HomeRequest request;
     if (!home_request_slot_.Read(&request)) return;
@@ -825,8 +831,7 @@ void Autonomy::PlanHomeIfAsked() {
         // In the configuration space: a path on the bare grid grazes
         // obstacles the rover's body cannot pass. The driven trail is open,
         // so the gaps the rover came through stay open.
-        planning::OccupancyGrid cspace = planning::ConfigurationSpace(grid, cspace_config_);
-        planning::OpenDrivenTrail(driven_trail_, kTrailMaxStep_m, &cspace);
+        const planning::OccupancyGrid cspace = DrivableSpace(grid);
         if (auto route = planning::GridAStar(cspace, request.from_m, home)) path = *route;
     }
     if (path.size() < 2) {
@@ -912,8 +917,7 @@ void Autonomy::Replanning(MonotonicTime now) {
             // stalls at one tree).
             replan_now_ = false;
             planning::OccupancyGrid grid = PlanningGridWithBoundary(*latest_raster_);
-            planning::OccupancyGrid cspace = planning::ConfigurationSpace(grid, cspace_config_);
-            planning::OpenDrivenTrail(driven_trail_, kTrailMaxStep_m, &cspace);
+            const planning::OccupancyGrid cspace = DrivableSpace(grid);
             planning::PathRepairStats stats;
             published_path_ = planning::DetourObstacles(
                 cspace,

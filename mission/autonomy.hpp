@@ -206,6 +206,9 @@ class Autonomy final : public RoverListener {
     // Stall places as obstacles in a planning grid.
     static void MarkBlocked(const std::vector<Eigen::Vector2d>& places,
                             planning::OccupancyGrid* grid);
+    // The grid grown by the robot radius (the configuration space), with the driven trail
+    // open: the gaps the rover came through stay passable.
+    planning::OccupancyGrid DrivableSpace(const planning::OccupancyGrid& grid) const;
     // The way home from `pose`: A* in the configuration space of the latest
     // map with the stall places blocked (control group).
     void RequestHomePath(const control::PlanarPose& pose, MonotonicTime now);

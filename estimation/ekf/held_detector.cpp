@@ -64,8 +64,8 @@ void HeldDetector::AddAcceleration(double forward_m_s2, MonotonicTime t) {
     // What the wheels gained over the window and the rover did not, along the wheels'
     // direction: the whole speed when the rover hits a rock (the wheels keep their speed,
     // the rover loses it) or when wheels spin up against one (they gain it, it does not).
-    const double missing_m_s = direction * ((smoothed_wheels_m_s_ - then.wheel_speed_m_s) -
-                                            (smoothed_speed_m_s_ - then.inertial_speed_m_s));
+    const double missing_m_s = direction * ((smoothed_wheels_m_s_ - then.smoothed_wheels_m_s) -
+                                            (smoothed_speed_m_s_ - then.smoothed_speed_m_s));
     const double threshold_m_s = params_.speed_mismatch_fraction * std::abs(wheels_now);
     if (!held_ && missing_m_s >= threshold_m_s) {
         held_ = true;

@@ -60,9 +60,9 @@ class HeldDetector {
   private:
     struct Sample {
         MonotonicTime time{};
-        double inertial_speed_m_s = 0.0;  // integral of the acceleration, smoothed (drifts;
+        double smoothed_speed_m_s = 0.0;  // integral of the acceleration, smoothed (drifts;
                                           // differences only)
-        double wheel_speed_m_s = 0.0;  // smoothed alike
+        double smoothed_wheels_m_s = 0.0;  // the wheels' speed, smoothed alike
     };
     static constexpr std::size_t kCapacity = 128;  // 0.5 s at up to 250 Hz
 
