@@ -175,7 +175,13 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     MissionParams mp;
     mp.time_budget_s = config.mission.time_budget_s;
     mp.expected_samples = options.expected_samples;
-    mp.return_speed_mps = config.mission.cruise_speed_mps;
+    // A return forced by the clock is driven as fast as the sweeps were (at 1 m/s the
+    // whole nsrrc mission left its sweeps 400 s before the end of the 2 hours).
+    return_speed_m_s_ = adaptive_cruise_
+                            ? std::max(config.mission.cruise_speed_mps,
+                                       config.mission.max_speed_mps / cruise_policy_.slack)
+                            : config.mission.cruise_speed_mps;
+    mp.return_speed_mps = return_speed_m_s_;
     mp.min_probability = config.perception.min_probability;
     mp.confirm_sightings = config.mission.confirm_sightings;
     mp.confirm_radius_m = config.mission.confirm_radius_m;
@@ -497,7 +503,7 @@ void Autonomy::Drive(MonotonicTime now) {
             }
             if (adaptive_cruise_) {
                 const double elapsed_s = ToSeconds(now - control_start_);
-                const double way_home_s = pose.Position().norm() / cruise_policy_.base_speed_m_s;
+                const double way_home_s = pose.Position().norm() / return_speed_m_s_;
                 const double left_s = time_budget_s_ - elapsed_s - way_home_s - return_margin_s_;
                 const double remaining_m =
                     coverage_tracker_.length_m() - coverage_tracker_.progress_m();
@@ -577,6 +583,15 @@ void Autonomy::Drive(MonotonicTime now) {
                 } else {
                     break;  // stopped until the way home is planned
                 }
+            }
+            if (adaptive_cruise_) {
+                // The cruise speed while time is plentiful ("area covered" early), up to the
+                // limit when the budget sent the rover home; the margin stays in hand.
+                const double elapsed_s = ToSeconds(now - control_start_);
+                const double left_s = time_budget_s_ - elapsed_s - return_margin_s_;
+                const control::PathTracker& t = go_home_.tracker();
+                go_home_.SetCruiseSpeed(control::CruiseSpeedFor(
+                    cruise_policy_, std::max(0.0, t.length_m() - t.progress_m()), left_s));
             }
             const control::DriveToPoseOutput out = go_home_.Update(pose, speed);
             twist = out.twist;

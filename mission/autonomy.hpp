@@ -310,6 +310,10 @@ class Autonomy final : public RoverListener {
     control::CruisePolicyParams cruise_policy_;
     double time_budget_s_ = 7200.0;
     double return_margin_s_ = 120.0;
+    // The speed the way home is budgeted at (the mission's time-budget rule) and driven at
+    // when the clock needs it: the cruise speed, or with adaptive cruise the speed limit less
+    // the policy's slack for bends and turns.
+    double return_speed_m_s_ = 1.0;
     bool control_started_ = false;
     MonotonicTime control_start_{};
     planning::MapPolygonsConfig cspace_config_;  // robot radius for the way home (immutable)

@@ -51,6 +51,8 @@ class DriveToPose {
     void SetPath(const std::vector<Point>& path, const PlanarPose& goal);
 
     DriveToPoseOutput Update(const PlanarPose& pose, double current_speed_m_s);
+    // The tracker's cruise speed from now on (a return home against the clock).
+    void SetCruiseSpeed(double cruise_speed_m_s) { tracker_.SetCruiseSpeed(cruise_speed_m_s); }
 
     // Forwards to the tracker while driving; a blocked path ends in kNoPath.
     ObstacleStatus CheckObstacles(const planning::OccupancyGrid& free_space,

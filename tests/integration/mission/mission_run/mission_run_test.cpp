@@ -5,8 +5,13 @@
 // detection (the perception tests and the demo cover that).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "tests/integration/mission/forager_process.hpp"
 
@@ -70,6 +75,63 @@ TEST(MissionRun, RoverStoppedByARockTheMapCannotSeeBacksOffAndDrivesRoundIt) {
     EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0);
     EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "spinning wheels did not drag the pose";
     EXPECT_LT(ReportNumber(report, "mission_s"), 150.0);
+}
+
+// Time of the first mission event whose reason starts with `reason` (report.json's
+// "events"), NaN when there is none.
+double EventTime(const std::string& report, const std::string& reason) {
+    const std::regex re("\"t_s\": (-?[0-9.eE+-]+), \"from\": \"[^\"]*\", \"to\": \"[^\"]*\", "
+                        "\"reason\": \"" + reason);
+    std::smatch m;
+    if (!std::regex_search(report, m, re)) return std::nan("");
+    return std::stod(m[1]);
+}
+
+// Distance the true rover drove between two times (trajectory_truth.tum).
+double TrueDistance(const std::filesystem::path& tum, double from_s, double to_s) {
+    std::ifstream in(tum);
+    std::string line;
+    double distance = 0.0, px = 0.0, py = 0.0;
+    bool have = false;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        std::istringstream fields(line);
+        double t = 0.0, x = 0.0, y = 0.0;
+        if (!(fields >> t >> x >> y) || t < from_s || t > to_s) continue;
+        if (have) distance += std::hypot(x - px, y - py);
+        px = x;
+        py = y;
+        have = true;
+    }
+    return distance;
+}
+
+// With adaptive cruise the sweeps run up to the 2 m/s limit; a return the clock forces is
+// budgeted and driven near it too, not at the 1 m/s cruise speed (at which the whole
+// nsrrc mission left its sweeps 400 s before the end of the 2 hours).
+TEST(MissionRun, AReturnForcedByTheClockIsDrivenNearTheSpeedLimitAndArrivesInTime) {
+    const auto dir = std::filesystem::temp_directory_path() / "forager-mission-budget";
+    std::filesystem::remove_all(dir);
+    const double budget_s = 200.0;
+    const Result r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
+                                "/config/rover.yaml --hal sim --world demo --no-cameras "
+                                "--no-record --set mission.time_budget_s=200 --quiet --out " +
+                                dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string report = ReadWholeFile(dir / "report.json");
+    ASSERT_FALSE(report.empty()) << r.output;
+
+    EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
+    EXPECT_EQ(ReportText(report, "return_reason").rfind("time budget", 0), 0u) << report;
+    EXPECT_LT(ReportNumber(report, "mission_s"), budget_s) << "home inside the budget";
+    EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0);
+    const double left_s = EventTime(report, "time budget");
+    const double home_s = EventTime(report, "home");
+    ASSERT_TRUE(std::isfinite(left_s) && std::isfinite(home_s)) << report;
+    const double way_m = TrueDistance(dir / "trajectory_truth.tum", left_s, home_s);
+    EXPECT_GT(way_m, 10.0) << "the return was a real drive";
+    // 1.25 m/s here, turns and braking included; 0.80 m/s at the cruise speed
+    EXPECT_GT(way_m / (home_s - left_s), 1.1) << "faster than the 1 m/s cruise speed";
 }
 
 }  // namespace
