@@ -62,7 +62,7 @@ cameras:                       # three sample-detection cameras
     focal_length_px: 600.0
     principal_x_px: 320.0
     principal_y_px: 240.0
-    mount: {x_m: 0.3, y_m: 0.0, z_m: 0.9, roll_rad: 0.0, pitch_rad: 0.55, yaw_rad: 0.0}
+    mount: {x_m: 0.3, y_m: 0.0, z_m: 0.9, roll_rad: 0.0, pitch_rad: 0.6, yaw_rad: 0.0}
   camera_1:
     name: left
     device: /dev/video2
@@ -75,7 +75,7 @@ cameras:                       # three sample-detection cameras
     focal_length_px: 600.0
     principal_x_px: 320.0
     principal_y_px: 240.0
-    mount: {x_m: 0.3, y_m: 0.0, z_m: 0.9, roll_rad: 0.0, pitch_rad: 0.55, yaw_rad: 0.785398163397}
+    mount: {x_m: 0.3, y_m: 0.0, z_m: 0.9, roll_rad: 0.0, pitch_rad: 0.6, yaw_rad: 0.785398163397}
   camera_2:
     name: right
     device: /dev/video4
@@ -88,7 +88,7 @@ cameras:                       # three sample-detection cameras
     focal_length_px: 600.0
     principal_x_px: 320.0
     principal_y_px: 240.0
-    mount: {x_m: 0.3, y_m: 0.0, z_m: 0.9, roll_rad: 0.0, pitch_rad: 0.55, yaw_rad: -0.785398163397}
+    mount: {x_m: 0.3, y_m: 0.0, z_m: 0.9, roll_rad: 0.0, pitch_rad: 0.6, yaw_rad: -0.785398163397}
 
 mission:
   time_budget_s: 7200.0        # the challenge: 2 hours

@@ -18,7 +18,7 @@ RoverConfig::RoverConfig() {
     for (int i = 0; i < 3; ++i) {
         cameras[static_cast<std::size_t>(i)].name = names[i];
         cameras[static_cast<std::size_t>(i)].device = std::string("sim:") + names[i];
-        cameras[static_cast<std::size_t>(i)].mount = {0.3, 0.0, 0.9, 0.0, 0.55, yaws[i]};
+        cameras[static_cast<std::size_t>(i)].mount = {0.3, 0.0, 0.9, 0.0, 0.6, yaws[i]};
     }
 }
 
