@@ -537,6 +537,13 @@ void Autonomy::Drive(MonotonicTime now) {
                 first.class_id = drive_order_.servo_start->class_id;
                 servo_.Start(first, pose, now);
             }
+            if (now < backoff_until_ && servo_.state() == control::ServoState::kApproaching) {
+                // A sighting right after a stall or a blocked approach: back off from what
+                // held the rover first (it stood there and was judged blocked again at once).
+                twist.linear_m_s = -kBackoffSpeed_m_s;
+                status.servo = ServoOutcome::kTracking;
+                break;
+            }
             const bool was_approaching = servo_.state() == control::ServoState::kApproaching;
             const control::ServoOutput out = servo_.Update(pose, now);
             twist = out.twist;
