@@ -115,7 +115,7 @@ perception:                    # detection cascade, the paper's section 3
   enabled: true
   models_dir: config/models
   min_probability: 0.7         # a sighting this probable starts an approach
-  max_range_m: 5.0             # farther detections are not trusted (section 5.2: README)
+  max_range_m: 4.5             # farther detections are not trusted (section 5.2: README)
   footprint_overlap: 0.8       # sweep pitch = this x the cameras' ground band width
 
 planning:                      # coverage planning, the paper's section 4

@@ -116,7 +116,7 @@ struct PerceptionSection {
     bool enabled = true;
     std::string models_dir = "config/models";  // presence + classifier models
     double min_probability = 0.7;  // a sighting starts an approach at this probability
-    double max_range_m = 5.0;      // detections farther than this are not trusted
+    double max_range_m = 4.5;      // detections farther than this are not trusted
     double footprint_overlap = 0.8;  // sweep pitch = this x the cameras' ground band width
 };
 
