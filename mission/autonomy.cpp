@@ -30,8 +30,6 @@ constexpr double kStallDistance_m = 0.3;
 constexpr double kStallProgressFraction = 0.25;  // of the commanded distance, per window
 constexpr double kBackoffTime_s = 2.5;
 constexpr double kBackoffSpeed_m_s = 0.3;
-constexpr double kBlockedAhead_m = 0.9;    // where the obstacle is, from the base origin
-constexpr double kBlockedRadius_m = 0.5;   // marked blocked for planning around that point
 constexpr std::size_t kMaxBlockedPlaces = 256;
 constexpr double kTrailStep_m = 0.5;         // driven-trail spacing
 constexpr double kTrailMaxStep_m = 3.0;      // longer trail steps (a map jump) are not trusted
@@ -142,6 +140,7 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
         config.planning.absorb_obstacle_diameter_per_pitch;
     cspace_config_ = rp.planner.map;
     driven_trail_.reserve(32768);  // 16 km of trail before the background task reallocates
+    stall_positions_.reserve(kMaxBlockedPlaces);  // the control task does not allocate
     if (config.planning.sweep_pitch_m > 0.0) sweep_pitch_m_ = config.planning.sweep_pitch_m;
     rp.planner.pitch_m = sweep_pitch_m_;
     replanner_ = planning::CoverageReplanner(rp);
@@ -657,15 +656,16 @@ void Autonomy::Drive(MonotonicTime now) {
 }
 
 void Autonomy::MarkStall(const control::PlanarPose& pose, MonotonicTime now, const char* what) {
-    const Eigen::Vector2d blocked =
-        pose.Position() +
-        kBlockedAhead_m * Eigen::Vector2d(std::cos(pose.yaw_rad), std::sin(pose.yaw_rad));
-    blocked_queue_.TryPush(blocked);
+    const StallMark mark = MarkForStall(pose, stall_positions_);
+    if (stall_positions_.size() < kMaxBlockedPlaces) stall_positions_.push_back(pose.Position());
+    blocked_queue_.TryPush(mark);
     backoff_until_ = now + FromSeconds(kBackoffTime_s);
     ++stalls_;
     log_->Log(hal::LogLevel::kWarning, "drive",
-              "%s at (%.1f, %.1f) m: backing off, (%.1f, %.1f) m marked blocked", what, pose.x_m,
-              pose.y_m, blocked.x(), blocked.y());
+              "%s at (%.1f, %.1f) m: backing off, %.1f m round (%.1f, %.1f) m marked blocked "
+              "(%d stalls here before)",
+              what, pose.x_m, pose.y_m, mark.radius_m, mark.centre_m.x(), mark.centre_m.y(),
+              mark.earlier_stalls);
 }
 
 void Autonomy::OnOtherCanFrame(const hal::CanFrame& frame) {
@@ -869,13 +869,12 @@ void Autonomy::PlanHomeIfAsked() {
         HomePath{request.sequence, std::make_shared<const std::vector<Eigen::Vector2d>>(path)});
 }
 
-void Autonomy::MarkBlocked(const std::vector<Eigen::Vector2d>& places,
-                           planning::OccupancyGrid* grid) {
-    for (const Eigen::Vector2d& p : places) {
-        const Eigen::Vector2d cell = (p - grid->origin_m) / grid->resolution_m;
+void Autonomy::MarkBlocked(const std::vector<StallMark>& places, planning::OccupancyGrid* grid) {
+    for (const StallMark& p : places) {
+        const Eigen::Vector2d cell = (p.centre_m - grid->origin_m) / grid->resolution_m;
         cv::circle(grid->free, cv::Point(static_cast<int>(cell.x()), static_cast<int>(cell.y())),
-                   static_cast<int>(std::ceil(kBlockedRadius_m / grid->resolution_m)),
-                   cv::Scalar(0), cv::FILLED);
+                   static_cast<int>(std::ceil(p.radius_m / grid->resolution_m)), cv::Scalar(0),
+                   cv::FILLED);
     }
 }
 
@@ -913,8 +912,9 @@ void Autonomy::Replanning(MonotonicTime now) {
     drive_status_bg_slot_.Read(&background_drive_);
     Eigen::Vector2d point;
     while (trail_queue_.TryPop(&point)) driven_trail_.push_back(point);
-    while (blocked_queue_.TryPop(&point)) {
-        if (blocked_places_.size() < kMaxBlockedPlaces) blocked_places_.push_back(point);
+    StallMark mark;
+    while (blocked_queue_.TryPop(&mark)) {
+        if (blocked_places_.size() < kMaxBlockedPlaces) blocked_places_.push_back(mark);
         replan_now_ = true;
     }
     PlanHomeIfAsked();

@@ -53,6 +53,7 @@
 #include "mission/mission_state_machine.hpp"
 #include "mission/rover.hpp"
 #include "mission/run_report.hpp"
+#include "mission/stall_marks.hpp"
 #include "perception/cascade.hpp"
 #include "planning/polygons/polygon.hpp"
 #include "planning/replanning/coverage_replanner.hpp"
@@ -192,7 +193,8 @@ class Autonomy final : public RoverListener {
 
     void Ekf(MonotonicTime now);
     void Drive(MonotonicTime now);
-    // What held the rover (kBlockedAhead_m ahead) to the planner, a back-off, and a count.
+    // What held the rover to the planner (a mark that grows where it stalled before), a
+    // back-off, and a count.
     void MarkStall(const control::PlanarPose& pose, MonotonicTime now, const char* what);
     void LocalMapping(MonotonicTime now);
     void GlobalMapping(MonotonicTime now);
@@ -204,8 +206,7 @@ class Autonomy final : public RoverListener {
     control::PlanarPose MapPose(const estimation::PoseSample& odom, const MapState& map) const;
     planning::OccupancyGrid PlanningGrid(const estimation::slam::DrivabilityImage& raster) const;
     // Stall places as obstacles in a planning grid.
-    static void MarkBlocked(const std::vector<Eigen::Vector2d>& places,
-                            planning::OccupancyGrid* grid);
+    static void MarkBlocked(const std::vector<StallMark>& places, planning::OccupancyGrid* grid);
     // The grid grown by the robot radius (the configuration space), with the driven trail
     // open: the gaps the rover came through stay passable.
     planning::OccupancyGrid DrivableSpace(const planning::OccupancyGrid& grid) const;
@@ -290,7 +291,8 @@ class Autonomy final : public RoverListener {
     MonotonicTime stall_anchor_time_{};
     double stall_commanded_m_ = 0.0;  // |commanded speed| integrated since the anchor
     MonotonicTime backoff_until_{};
-    hal::SpscQueue<Eigen::Vector2d, 8> blocked_queue_;  // control -> background
+    std::vector<Eigen::Vector2d> stall_positions_;  // control task: where the rover stalled
+    hal::SpscQueue<StallMark, 8> blocked_queue_;  // control -> background
     // The way home is planned by the background group (a configuration space
     // of the whole map costs more than the control period): the control group
     // asks, stops, and drives the answer.
@@ -353,7 +355,7 @@ class Autonomy final : public RoverListener {
     estimation::EkfState background_ekf_;
     MapState background_map_;
     std::vector<std::vector<Eigen::Vector2d>> last_sectors_;
-    std::vector<Eigen::Vector2d> blocked_places_;  // map frame, from stalls
+    std::vector<StallMark> blocked_places_;  // map frame, from stalls
     std::vector<Eigen::Vector2d> driven_trail_;    // map frame, from trail_queue_
     bool replan_now_ = false;                     // a stall: replan at once, current sector too
     std::uint64_t replans_ = 0;

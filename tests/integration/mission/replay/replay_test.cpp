@@ -151,7 +151,10 @@ TEST_F(ReplayTest, ReplayDecodesTheSameMessagesAndEstimatesTheSameTrajectory) {
     // numerical noise. The noise is the time stamps' only: pcap and candump
     // keep whole microseconds, so lidar and CAN receive times come back up to
     // 1 us early (with sim times on whole microseconds the replayed file is
-    // byte for byte the recorded one). Measured: 1.4e-6 m, 2e-8 in yaw.
+    // byte for byte the recorded one). Measured: 1.4e-6 m and 2e-8 in qz on one path of the
+    // tiny world (5.92 m pitch); 7.3e-5 in qz on another (6.51 m pitch), where a registration
+    // took the microsecond a little differently. A replay that parts from the run is off by
+    // centimetres and hundredths of a radian.
     const auto a = ReadTum(*run_dir_ / "trajectory_estimate.tum");
     const auto b = ReadTum(out / "trajectory_estimate.tum");
     ASSERT_GE(a.size(), 50u);
@@ -164,7 +167,7 @@ TEST_F(ReplayTest, ReplayDecodesTheSameMessagesAndEstimatesTheSameTrajectory) {
         worst_q = std::max(worst_q, std::abs(a[i].qz - b[i].qz));
     }
     EXPECT_LT(worst_m, 1e-4) << "replayed estimate differs from the recorded one";
-    EXPECT_LT(worst_q, 1e-6);
+    EXPECT_LT(worst_q, 2e-4) << "worst position difference " << worst_m << " m";
     // Scored against the recorded truth: the same error as the recorded run.
     EXPECT_NEAR(Number(replayed, "ate_mean_m"), Number(recorded, "ate_mean_m"), 1e-3);
     for (const char* file : {"report.html", "map.png", "drivability.pgm", "path.geojson",
