@@ -141,6 +141,8 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     cspace_config_ = rp.planner.map;
     driven_trail_.reserve(32768);  // 16 km of trail before the background task reallocates
     stall_positions_.reserve(kMaxBlockedPlaces);  // the control task does not allocate
+    stall_watch_ = control::ProgressWatch(control::ProgressWatchParams{
+        kStallTime_s, 0.0, kStallDistance_m, kStallProgressFraction});
     if (config.planning.sweep_pitch_m > 0.0) sweep_pitch_m_ = config.planning.sweep_pitch_m;
     rp.planner.pitch_m = sweep_pitch_m_;
     replanner_ = planning::CoverageReplanner(rp);
@@ -618,18 +620,11 @@ void Autonomy::Drive(MonotonicTime now) {
     // were told to drive. An anchor reset on every 0.3 m excursion never fired
     // on nsrrc while the rover stood stuck for 520 s at 2 m/s, because the map
     // pose sawtoothed (odometry ahead, SLAM pulling back) by more than that.
-    stall_commanded_m_ += driving ? std::abs(speed) * kControlPeriod_s : 0.0;
     bool stalled = false;
     if (!driving) {
-        stall_anchor_m = pose.Position();
-        stall_anchor_time_ = now;
-        stall_commanded_m_ = 0.0;
-    } else if (now - stall_anchor_time_ >= FromSeconds(kStallTime_s)) {
-        const double moved_m = (pose.Position() - stall_anchor_m).norm();
-        stalled = moved_m < std::max(kStallDistance_m, kStallProgressFraction * stall_commanded_m_);
-        stall_anchor_m = pose.Position();
-        stall_anchor_time_ = now;
-        stall_commanded_m_ = 0.0;
+        stall_watch_.Reset(pose.Position(), now);
+    } else {
+        stalled = stall_watch_.Step(pose.Position(), std::abs(speed) * kControlPeriod_s, now);
     }
     if (stalled) MarkStall(pose, now, "stalled");
 

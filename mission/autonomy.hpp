@@ -39,6 +39,7 @@
 #include "control/tracking/cruise_policy.hpp"
 #include "control/tracking/drive_to_pose.hpp"
 #include "control/tracking/path_tracker.hpp"
+#include "control/tracking/progress_watch.hpp"
 #include "drivers/camera/camera_model.hpp"
 #include "drivers/collector/collector_protocol.hpp"
 #include "estimation/ekf/ekf.hpp"
@@ -287,9 +288,7 @@ class Autonomy final : public RoverListener {
     // Stall: the wheels are driven but the map pose does not move (a rock
     // the lidar map missed, a wheel in a hole). The place ahead is marked
     // blocked, the rover backs off, and the coverage path is replanned.
-    Eigen::Vector2d stall_anchor_m = Eigen::Vector2d::Zero();
-    MonotonicTime stall_anchor_time_{};
-    double stall_commanded_m_ = 0.0;  // |commanded speed| integrated since the anchor
+    control::ProgressWatch stall_watch_;  // |commanded speed| against the map pose's move
     MonotonicTime backoff_until_{};
     std::vector<Eigen::Vector2d> stall_positions_;  // control task: where the rover stalled
     hal::SpscQueue<StallMark, 8> blocked_queue_;  // control -> background

@@ -34,7 +34,10 @@ const char* ToString(ServoGiveUp reason) {
     return "?";
 }
 
-VisualServo::VisualServo(const VisualServoParams& params) : params_(params) {}
+VisualServo::VisualServo(const VisualServoParams& params)
+    : params_(params),
+      progress_(ProgressWatchParams{params.blocked_window_s, params.blocked_min_commanded_m, 0.0,
+                                    params.blocked_progress_fraction}) {}
 
 bool VisualServo::Valid(const ServoObservation& o) const {
     return std::isfinite(o.bearing_rad) && std::isfinite(o.range_m) && o.range_m > 0.0 &&
@@ -72,11 +75,9 @@ bool VisualServo::Start(const ServoObservation& first, const PlanarPose& pose, M
     give_up_ = ServoGiveUp::kNone;
     start_time_ = now;
     last_seen_ = first.time;
-    progress_anchor_ = pose.Position();
-    progress_anchor_time_ = now;
+    progress_.Reset(pose.Position(), now);
     last_update_time_ = now;
     last_linear_m_s_ = 0.0;
-    commanded_m_ = 0.0;
     ++counters_.accepted;
     return true;
 }
@@ -132,17 +133,10 @@ ServoOutput VisualServo::Update(const PlanarPose& pose, MonotonicTime now) {
 
     // Only forward commands count: backing up from an overshoot and turning on the spot
     // are meant to make little net progress.
-    commanded_m_ += std::max(0.0, last_linear_m_s_) * std::max(0.0, ToSeconds(now - last_update_time_));
+    const double commanded_m =
+        std::max(0.0, last_linear_m_s_) * std::max(0.0, ToSeconds(now - last_update_time_));
     last_update_time_ = now;
-    bool blocked = false;
-    if (ToSeconds(now - progress_anchor_time_) >= params_.blocked_window_s) {
-        const double moved_m = (pose.Position() - progress_anchor_).norm();
-        blocked = commanded_m_ >= params_.blocked_min_commanded_m &&
-                  moved_m < params_.blocked_progress_fraction * commanded_m_;
-        progress_anchor_ = pose.Position();
-        progress_anchor_time_ = now;
-        commanded_m_ = 0.0;
-    }
+    const bool blocked = progress_.Step(pose.Position(), commanded_m, now);
 
     const bool far = distance > params_.blind_range_m;
     if (ToSeconds(now - start_time_) > params_.timeout_s) {

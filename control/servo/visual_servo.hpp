@@ -18,6 +18,7 @@
 #include <cstdint>
 
 #include "control/control_types.hpp"
+#include "control/tracking/progress_watch.hpp"
 #include "common/time.hpp"
 
 namespace forager::control {
@@ -122,12 +123,9 @@ class VisualServo {
     int class_id_ = -1;
     MonotonicTime start_time_{};
     MonotonicTime last_seen_{};
-    // Progress watch (blocked): the window's start, and the forward distance commanded since.
-    Point progress_anchor_{0.0, 0.0};
-    MonotonicTime progress_anchor_time_{};
+    ProgressWatch progress_;            // blocked: forward distance commanded against the move
     MonotonicTime last_update_time_{};
-    double last_linear_m_s_ = 0.0;
-    double commanded_m_ = 0.0;
+    double last_linear_m_s_ = 0.0;      // forward command of the last update
     ServoCounters counters_;
 };
 
