@@ -13,6 +13,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace forager::testing {
 
@@ -72,6 +73,24 @@ inline std::string ReportText(const std::string& json, const std::string& key) {
     std::smatch m;
     if (!std::regex_search(json, m, re)) return "";
     return m[1];
+}
+
+// One pose of a run folder's TUM trajectory (trajectory_estimate.tum, trajectory_truth.tum).
+struct TumPose {
+    double t_s, x_m, y_m, qz, qw;
+};
+
+inline std::vector<TumPose> ReadTum(const std::filesystem::path& path) {
+    std::vector<TumPose> poses;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        std::istringstream w(line);
+        TumPose p{};
+        double z, qx, qy;
+        if (w >> p.t_s >> p.x_m >> p.y_m >> z >> qx >> qy >> p.qz >> p.qw) poses.push_back(p);
+    }
+    return poses;
 }
 
 }  // namespace forager::testing

@@ -7,11 +7,8 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <regex>
-#include <sstream>
 #include <string>
-#include <vector>
 
 #include "tests/integration/mission/forager_process.hpp"
 
@@ -89,19 +86,13 @@ double EventTime(const std::string& report, const std::string& reason) {
 
 // Distance the true rover drove between two times (trajectory_truth.tum).
 double TrueDistance(const std::filesystem::path& tum, double from_s, double to_s) {
-    std::ifstream in(tum);
-    std::string line;
-    double distance = 0.0, px = 0.0, py = 0.0;
-    bool have = false;
-    while (std::getline(in, line)) {
-        if (line.empty() || line[0] == '#') continue;
-        std::istringstream fields(line);
-        double t = 0.0, x = 0.0, y = 0.0;
-        if (!(fields >> t >> x >> y) || t < from_s || t > to_s) continue;
-        if (have) distance += std::hypot(x - px, y - py);
-        px = x;
-        py = y;
-        have = true;
+    double distance = 0.0;
+    const forager::testing::TumPose* last = nullptr;
+    const auto poses = forager::testing::ReadTum(tum);
+    for (const auto& p : poses) {
+        if (p.t_s < from_s || p.t_s > to_s) continue;
+        if (last) distance += std::hypot(p.x_m - last->x_m, p.y_m - last->y_m);
+        last = &p;
     }
     return distance;
 }

@@ -21,6 +21,7 @@ namespace fs = std::filesystem;
 
 using forager::testing::ForagerResult;
 using forager::testing::FreshTempDir;
+using forager::testing::ReadTum;
 using forager::testing::ReadWholeFile;
 using forager::testing::RunForager;
 
@@ -48,23 +49,6 @@ std::string Value(const std::string& json, const std::string& key) {
 double Number(const std::string& json, const std::string& key) {
     const std::string v = Value(json, key);
     return v.empty() ? std::nan("") : std::stod(v);
-}
-
-struct TumPose {
-    double t_s, x_m, y_m, qz, qw;
-};
-
-std::vector<TumPose> ReadTum(const fs::path& path) {
-    std::vector<TumPose> poses;
-    std::ifstream in(path);
-    std::string line;
-    while (std::getline(in, line)) {
-        std::istringstream w(line);
-        TumPose p{};
-        double z, qx, qy;
-        if (w >> p.t_s >> p.x_m >> p.y_m >> z >> qx >> qy >> p.qz >> p.qw) poses.push_back(p);
-    }
-    return poses;
 }
 
 std::string Config() { return std::string(FORAGER_SOURCE_DIR) + "/config/rover.yaml"; }
