@@ -63,6 +63,7 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.map_rebuild_keyframes_per_call = config.slam.map_rebuild_keyframes_per_revolution;
     slam.confirm_revolutions = config.slam.confirm_revolutions;
     slam.confirm_tolerance_m = config.slam.confirm_tolerance_m;
+    slam.min_registration_correspondences = config.slam.min_registration_correspondences;
     slam.odometry_scale.enabled = config.slam.learn_odometry_scale;
     return slam;
 }

@@ -196,7 +196,8 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
         // Eq. 4-7 of the registered scan P-bar.
         result.scores = ScoreScan(global_map_.Lookup(), ToMapVoxels(scan, registered),
                                   global_map_.cell_size_m(), params_.scores);
-        if (!result.icp.valid) {
+        if (!result.icp.valid ||
+            result.icp.correspondences < params_.min_registration_correspondences) {
             result.verdict = RegistrationVerdict::kTooFewCorrespondences;
         } else if (step_m > bound_m || step_rad > bound_rad) {
             result.verdict = RegistrationVerdict::kOutOfBounds;

@@ -106,6 +106,9 @@ struct SlamSection {
     // A correction larger than odometry error explains is taken only when this many more
     // registrations imply it (0: at once); see SpcSlamParams::confirm_revolutions.
     int confirm_revolutions = 0;  // off: see config/rover.yaml
+    // A registration on fewer correspondences keeps the prior
+    // (SpcSlamParams::min_registration_correspondences).
+    int min_registration_correspondences = 20;
     double confirm_tolerance_m = 0.15;  // ... agreeing this closely at the rover
     // The wheels' translation scale learnt from registrations (SpcSlamParams::odometry_scale).
     bool learn_odometry_scale = true;

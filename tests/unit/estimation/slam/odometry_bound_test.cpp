@@ -1,7 +1,8 @@
 // SPC-SLAM's odometry consistency bound on accepted registrations
 // (SpcSlamParams::odometry_slip_fraction): a stalled rover's spinning wheels
 // are still corrected every revolution, a correction the odometry cannot
-// explain is refused.
+// explain is refused; and a registration on too few correspondences is not taken
+// (SpcSlamParams::min_registration_correspondences).
 
 #include <gtest/gtest.h>
 
@@ -65,6 +66,39 @@ TEST(SpcSlamOdometryBound, CorrectionTheOdometryCannotExplainIsRefused) {
     const SlamStepResult unbounded = run(0.0);
     EXPECT_TRUE(unbounded.registration_accepted);
     EXPECT_LT(Se2Distance(unbounded.pose, moved), 0.05);
+}
+
+TEST(SpcSlamOdometryBound, RegistrationOnTooFewCorrespondencesKeepsThePrior) {
+    // Given a rover mapped at one place whose next scan comes from 0.3 m to its left while the
+    // odometry reports no motion, in a sparse wood (a few trunks in reach)
+    const std::vector<Eigen::Vector2d> path = {{40.0, 40.0}, {45.0, 40.0}};
+    const hal::sim::World world = MakeForestWorld(23, 80.0, path, 3.0, 12);
+    const hal::sim::RayCaster caster(world);
+    const Pose2 start{40.0, 40.0, 0.0};
+    const Pose2 moved{40.0, 40.3, 0.0};
+    auto run = [&](int min_correspondences) {
+        std::mt19937 rng(9);
+        SpcSlamParams params;
+        params.odometry_slip_fraction = 0.0;  // the minimum alone
+        params.min_registration_correspondences = min_correspondences;
+        SpcSlam slam(params);
+        slam.Process(SimulateScan(caster, start, 0, rng), start);
+        slam.Process(SimulateScan(caster, start, 1, rng), start);
+        return slam.Process(SimulateScan(caster, moved, 2, rng), start);
+    };
+    // When the minimum is CC-ICP's own, the scan is registered to where it was taken;
+    const SlamStepResult taken = run(1);
+    ASSERT_TRUE(taken.registration_accepted);
+    EXPECT_LT(Se2Distance(taken.pose, moved), 0.1);  // of the 0.3 m the prior is off
+    const int found = taken.icp.correspondences;
+    std::printf("registration on %d correspondences\n", found);
+    // when it asks for one correspondence more than the registration found, the pose is the
+    // prior and the verdict says why.
+    const SlamStepResult refused = run(found + 1);
+    EXPECT_FALSE(refused.registration_accepted);
+    EXPECT_EQ(refused.verdict, RegistrationVerdict::kTooFewCorrespondences);
+    EXPECT_LT(Se2Distance(refused.pose, start), 0.01);  // the prior, as the last correction left it
+    EXPECT_TRUE(run(found).registration_accepted);
 }
 
 }  // namespace
