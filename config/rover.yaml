@@ -109,6 +109,10 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   # correction and none is taken (nsrrc, 3667-3730 s: the pose ran 57 m from the held rover).
   confirm_revolutions: 0
   confirm_tolerance_m: 0.15    # ... agreeing this closely at the rover
+  # A registration on fewer correspondences keeps the odometry's pose. CC-ICP's own 20: on
+  # nsrrc's open ground 35 and 50 left the odometry alone too long (ATE mean 3.3 and 11.6 m
+  # against 2.2 m; SpcSlamParams::min_registration_correspondences).
+  min_registration_correspondences: 20
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
 
 perception:                    # detection cascade, the paper's section 3

@@ -155,7 +155,10 @@ struct SpcSlamParams {
     // reach on open ground, where CC-ICP can pair one rock with another: simulated nsrrc,
     // seed 1, 5996-6050 s: registrations on 27-38 correspondences moved the prior by 0.4-1.3 m
     // and 0.01 rad each, the pose left the truth by 5 m and 4 deg, and the keyframes taken
-    // there forked the map (ATE 27 m by the end of the mission).
+    // there forked the map (ATE max 26.8 m, home 26.6 m off). But the odometry alone drifts
+    // further on the same ground: the whole mission (no cameras) with 35 gave ATE mean 3.3 m
+    // (max 11.2 m, home 9.3 m off), with 50 11.6 m (max 68.5 m), against 2.16 m with 20. So
+    // the default is CC-ICP's own minimum.
     int min_registration_correspondences = 20;
     double max_correction_m = 2.0;    // a registration may move the prior this much ...
     double max_correction_rad = 0.35;  // ... and turn it this much
