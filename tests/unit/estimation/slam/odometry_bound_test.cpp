@@ -17,6 +17,23 @@ namespace {
 using testing::MakeForestWorld;
 using testing::SimulateScan;
 
+const Pose2 kStart{40.0, 40.0, 0.0};
+
+// A wood of `trees` trunks round kStart (seeded by `world_seed`); the rover maps two
+// revolutions at kStart, then its third scan is taken at `moved` while the odometry still
+// reports kStart. Returns SLAM's step for that third scan.
+SlamStepResult ThirdScanFromElsewhere(std::uint64_t world_seed, int trees, const Pose2& moved,
+                                      unsigned scan_seed, const SpcSlamParams& params) {
+    const std::vector<Eigen::Vector2d> path = {{40.0, 40.0}, {45.0, 40.0}};
+    const hal::sim::World world = MakeForestWorld(world_seed, 80.0, path, 3.0, trees);
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(scan_seed);
+    SpcSlam slam(params);
+    slam.Process(SimulateScan(caster, kStart, 0, rng), kStart);
+    slam.Process(SimulateScan(caster, kStart, 1, rng), kStart);
+    return slam.Process(SimulateScan(caster, moved, 2, rng), kStart);
+}
+
 TEST(SpcSlamOdometryBound, StalledRoverWithSpinningWheelsStaysOnTheTruth) {
     // Given a rover standing still in a forest while its wheel odometry claims
     // 0.1 m of forward motion per revolution (1 m/s against an obstacle)
@@ -43,25 +60,17 @@ TEST(SpcSlamOdometryBound, StalledRoverWithSpinningWheelsStaysOnTheTruth) {
 TEST(SpcSlamOdometryBound, CorrectionTheOdometryCannotExplainIsRefused) {
     // Given a rover mapped at one place whose scans then come from 0.5 m to its
     // left while the odometry reports no motion at all
-    const std::vector<Eigen::Vector2d> path = {{40.0, 40.0}, {45.0, 40.0}};
-    const hal::sim::World world = MakeForestWorld(22, 80.0, path, 3.0, 60);
-    const hal::sim::RayCaster caster(world);
-    const Pose2 start{40.0, 40.0, 0.0};
     const Pose2 moved{40.0, 40.5, 0.0};
     auto run = [&](double slip_fraction) {
-        std::mt19937 rng(8);
         SpcSlamParams params;
         params.odometry_slip_fraction = slip_fraction;
         params.confirm_revolutions = 0;  // the bound alone (the confirmation has tests of its own)
-        SpcSlam slam(params);
-        slam.Process(SimulateScan(caster, start, 0, rng), start);
-        slam.Process(SimulateScan(caster, start, 1, rng), start);
-        return slam.Process(SimulateScan(caster, moved, 2, rng), start);
+        return ThirdScanFromElsewhere(22, 60, moved, 8, params);
     };
     // When the bound is on, the 0.5 m registration is refused and the pose is the prior;
     const SlamStepResult bounded = run(1.0);
     EXPECT_FALSE(bounded.registration_accepted);
-    EXPECT_NEAR(Se2Distance(bounded.pose, start), 0.0, 0.05);
+    EXPECT_NEAR(Se2Distance(bounded.pose, kStart), 0.0, 0.05);
     // without it (the paper's 2 m bound only) the same scan is registered to where it was taken.
     const SlamStepResult unbounded = run(0.0);
     EXPECT_TRUE(unbounded.registration_accepted);
@@ -71,20 +80,12 @@ TEST(SpcSlamOdometryBound, CorrectionTheOdometryCannotExplainIsRefused) {
 TEST(SpcSlamOdometryBound, RegistrationOnTooFewCorrespondencesKeepsThePrior) {
     // Given a rover mapped at one place whose next scan comes from 0.3 m to its left while the
     // odometry reports no motion, in a sparse wood (a few trunks in reach)
-    const std::vector<Eigen::Vector2d> path = {{40.0, 40.0}, {45.0, 40.0}};
-    const hal::sim::World world = MakeForestWorld(23, 80.0, path, 3.0, 12);
-    const hal::sim::RayCaster caster(world);
-    const Pose2 start{40.0, 40.0, 0.0};
     const Pose2 moved{40.0, 40.3, 0.0};
     auto run = [&](int min_correspondences) {
-        std::mt19937 rng(9);
         SpcSlamParams params;
         params.odometry_slip_fraction = 0.0;  // the minimum alone
         params.min_registration_correspondences = min_correspondences;
-        SpcSlam slam(params);
-        slam.Process(SimulateScan(caster, start, 0, rng), start);
-        slam.Process(SimulateScan(caster, start, 1, rng), start);
-        return slam.Process(SimulateScan(caster, moved, 2, rng), start);
+        return ThirdScanFromElsewhere(23, 12, moved, 9, params);
     };
     // When the minimum is CC-ICP's own, the scan is registered to where it was taken;
     const SlamStepResult taken = run(1);
@@ -97,7 +98,7 @@ TEST(SpcSlamOdometryBound, RegistrationOnTooFewCorrespondencesKeepsThePrior) {
     const SlamStepResult refused = run(found + 1);
     EXPECT_FALSE(refused.registration_accepted);
     EXPECT_EQ(refused.verdict, RegistrationVerdict::kTooFewCorrespondences);
-    EXPECT_LT(Se2Distance(refused.pose, start), 0.01);  // the prior, as the last correction left it
+    EXPECT_LT(Se2Distance(refused.pose, kStart), 0.01);  // the prior, as the last correction left it
     EXPECT_TRUE(run(found).registration_accepted);
 }
 
