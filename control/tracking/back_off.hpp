@@ -1,10 +1,10 @@
 #pragma once
 // Backing off after a stall, along the way the rover came. Straight back is where the rover
-// came from only while it has not turned since it arrived (the tracker steers a held rover
-// round what holds it), and a fixed 2.5 s backs off less the faster the rover was told to
-// drive before (the commanded speed ramps through zero first). In the simulator one rover
-// touching a tree trunk backed off about 0.15 m each time and was led back into the trunk:
-// 51 stalls at one place, 7 s apart (nsrrc). The way it came is clear: it drove it.
+// came from only while it has not turned since it arrived; a rover that stalled against one
+// obstacle and turned while held (the tracker steering round it) points its tail at wherever
+// the turn left it. In the simulator such a rover, nudged against a second obstacle by
+// straight-back moves, stood held at one place for 350 s (nsrrc, 51 stalls 7 s apart). The
+// way it came is clear: it drove it.
 //
 // So the back-off drives the arc tangent to the rover's heading through a point of its
 // driven trail a little way back: reversing when that point is behind the rover, forwards
