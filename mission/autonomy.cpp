@@ -28,7 +28,8 @@ constexpr double kStallSpeed_m_s = 0.2;
 constexpr double kStallTime_s = 4.0;
 constexpr double kStallDistance_m = 0.3;
 constexpr double kStallProgressFraction = 0.25;  // of the commanded distance, per window
-constexpr std::size_t kRecentTrailPoints = 8;  // 4 m of trail to back off along
+constexpr double kBackoffTime_s = 2.5;
+constexpr double kBackoffSpeed_m_s = 0.3;
 constexpr std::size_t kMaxBlockedPlaces = 256;
 constexpr double kTrailStep_m = 0.5;         // driven-trail spacing
 constexpr double kTrailMaxStep_m = 3.0;      // longer trail steps (a map jump) are not trusted
@@ -141,7 +142,6 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     cspace_config_ = rp.planner.map;
     driven_trail_.reserve(32768);  // 16 km of trail before the background task reallocates
     stall_positions_.reserve(kMaxBlockedPlaces);  // the control task does not allocate
-    recent_trail_.reserve(kRecentTrailPoints + 1);
     stall_watch_ = control::ProgressWatch(control::ProgressWatchParams{
         kStallTime_s, 0.0, kStallDistance_m, kStallProgressFraction});
     if (config.planning.sweep_pitch_m > 0.0) sweep_pitch_m_ = config.planning.sweep_pitch_m;
@@ -483,8 +483,6 @@ void Autonomy::Drive(MonotonicTime now) {
         trail_queue_.TryPush(pose.Position())) {
         trail_started_ = true;
         last_trail_point_ = pose.Position();
-        if (recent_trail_.size() == kRecentTrailPoints) recent_trail_.erase(recent_trail_.begin());
-        recent_trail_.push_back(pose.Position());
     }
 
     // Re-detections for the approach, each with the pose it was seen from.
@@ -515,7 +513,7 @@ void Autonomy::Drive(MonotonicTime now) {
                     control::CruiseSpeedFor(cruise_policy_, remaining_m, left_s));
             }
             if (now < backoff_until_) {
-                twist = BackOff(pose, now);
+                twist.linear_m_s = -kBackoffSpeed_m_s;
             } else if (coverage_tracker_.has_path()) {
                 const control::TrackerOutput out = coverage_tracker_.Update(pose, speed);
                 twist = out.twist;
@@ -544,7 +542,7 @@ void Autonomy::Drive(MonotonicTime now) {
             if (now < backoff_until_ && servo_.state() == control::ServoState::kApproaching) {
                 // A sighting right after a stall or a blocked approach: back off from what
                 // held the rover first (it stood there and was judged blocked again at once).
-                twist = BackOff(pose, now);
+                twist.linear_m_s = -kBackoffSpeed_m_s;
                 status.servo = ServoOutcome::kTracking;
                 break;
             }
@@ -576,7 +574,7 @@ void Autonomy::Drive(MonotonicTime now) {
         }
         case DriveMode::kGoHome: {
             if (now < backoff_until_) {
-                twist = BackOff(pose, now);
+                twist.linear_m_s = -kBackoffSpeed_m_s;
                 home_planned_ = false;  // planned anew round the stall place
                 break;
             }
@@ -657,25 +655,13 @@ void Autonomy::MarkStall(const control::PlanarPose& pose, MonotonicTime now, con
     const StallMark mark = MarkForStall(pose, stall_positions_);
     if (stall_positions_.size() < kMaxBlockedPlaces) stall_positions_.push_back(pose.Position());
     blocked_queue_.TryPush(mark);
-    const control::BackOffParams back_off;
-    backoff_target_ = control::BackOffTarget(recent_trail_, pose.Position(), back_off);
-    backoff_until_ = now + FromSeconds(backoff_target_ ? back_off.max_time_s
-                                                       : back_off.straight_time_s);
+    backoff_until_ = now + FromSeconds(kBackoffTime_s);
     ++stalls_;
     log_->Log(hal::LogLevel::kWarning, "drive",
-              "%s at (%.1f, %.1f) m: backing off %s, %.1f m round (%.1f, %.1f) m marked blocked "
+              "%s at (%.1f, %.1f) m: backing off, %.1f m round (%.1f, %.1f) m marked blocked "
               "(%d stalls here before)",
-              what, pose.x_m, pose.y_m, backoff_target_ ? "along the trail" : "straight",
-              mark.radius_m, mark.centre_m.x(), mark.centre_m.y(), mark.earlier_stalls);
-}
-
-control::Twist Autonomy::BackOff(const control::PlanarPose& pose, MonotonicTime now) {
-    const control::BackOffParams back_off;
-    if (backoff_target_ && (pose.Position() - *backoff_target_).norm() < back_off.arrived_m) {
-        backoff_until_ = now;  // back where it came from: drive on
-        return {};
-    }
-    return control::BackOffTwist(pose, backoff_target_, back_off);
+              what, pose.x_m, pose.y_m, mark.radius_m, mark.centre_m.x(), mark.centre_m.y(),
+              mark.earlier_stalls);
 }
 
 void Autonomy::OnOtherCanFrame(const hal::CanFrame& frame) {

@@ -36,7 +36,6 @@
 #include "control/kinematics/drive_kinematics.hpp"
 #include "control/safety/safety_supervisor.hpp"
 #include "control/servo/visual_servo.hpp"
-#include "control/tracking/back_off.hpp"
 #include "control/tracking/cruise_policy.hpp"
 #include "control/tracking/drive_to_pose.hpp"
 #include "control/tracking/path_tracker.hpp"
@@ -198,8 +197,6 @@ class Autonomy final : public RoverListener {
     // What held the rover to the planner (a mark that grows where it stalled before), a
     // back-off, and a count.
     void MarkStall(const control::PlanarPose& pose, MonotonicTime now, const char* what);
-    // The back-off's twist; ends the back-off early once its trail point is reached.
-    control::Twist BackOff(const control::PlanarPose& pose, MonotonicTime now);
     void LocalMapping(MonotonicTime now);
     void GlobalMapping(MonotonicTime now);
     void GraphOptimisation(MonotonicTime now);
@@ -293,10 +290,6 @@ class Autonomy final : public RoverListener {
     // blocked, the rover backs off, and the coverage path is replanned.
     control::ProgressWatch stall_watch_;  // |commanded speed| against the map pose's move
     MonotonicTime backoff_until_{};
-    // The back-off drives back along the driven trail (control/tracking/back_off.hpp) to this
-    // point, chosen at the stall from the newest trail points.
-    std::optional<control::Point> backoff_target_;
-    std::vector<control::Point> recent_trail_;  // control task: the newest trail points, oldest first
     std::vector<Eigen::Vector2d> stall_positions_;  // control task: where the rover stalled
     hal::SpscQueue<StallMark, 8> blocked_queue_;  // control -> background
     // The way home is planned by the background group (a configuration space
