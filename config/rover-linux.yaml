@@ -117,6 +117,7 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   # correction and none is taken (nsrrc, 3667-3730 s: the pose ran 57 m from the held rover).
   confirm_revolutions: 0
   confirm_tolerance_m: 0.15    # ... agreeing this closely at the rover
+  min_registration_correspondences: 20  # fewer: the odometry's pose stands (see rover.yaml)
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
 
 perception:                    # detection cascade, the paper's section 3
