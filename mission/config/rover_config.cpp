@@ -139,11 +139,11 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
               "keyframe scans re-integrated per revolution after an optimisation (0: all at once)");
     s->AddInt("slam.confirm_revolutions", &c->slam.confirm_revolutions, 0, 100,
               "registrations that must agree before a large correction is taken (0: at once)");
+    s->AddDouble("slam.confirm_tolerance_m", &c->slam.confirm_tolerance_m, 0.01, 5,
+                 "how closely they must agree at the rover (m)");
     s->AddInt("slam.min_registration_correspondences",
               &c->slam.min_registration_correspondences, 1, 100000,
               "a registration on fewer correspondences keeps the odometry's pose");
-    s->AddDouble("slam.confirm_tolerance_m", &c->slam.confirm_tolerance_m, 0.01, 5,
-                 "how closely they must agree at the rover (m)");
     s->AddBool("slam.learn_odometry_scale", &c->slam.learn_odometry_scale,
                "learn the wheels' slip from registrations and scale the odometry by it");
 

@@ -106,10 +106,10 @@ struct SlamSection {
     // A correction larger than odometry error explains is taken only when this many more
     // registrations imply it (0: at once); see SpcSlamParams::confirm_revolutions.
     int confirm_revolutions = 0;  // off: see config/rover.yaml
-    // A registration on fewer correspondences keeps the prior
-    // (SpcSlamParams::min_registration_correspondences).
-    int min_registration_correspondences = 20;
     double confirm_tolerance_m = 0.15;  // ... agreeing this closely at the rover
+    // A registration on fewer correspondences keeps the prior; below CC-ICP's own minimum
+    // of 20 it changes nothing (SpcSlamParams::min_registration_correspondences).
+    int min_registration_correspondences = 20;
     // The wheels' translation scale learnt from registrations (SpcSlamParams::odometry_scale).
     bool learn_odometry_scale = true;
 };
