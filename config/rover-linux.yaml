@@ -118,6 +118,8 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   confirm_revolutions: 0
   confirm_tolerance_m: 0.15    # ... agreeing this closely at the rover
   min_registration_correspondences: 20  # fewer: the odometry's pose stands (see rover.yaml)
+  loop_search_radius_m: 0.0    # loop edges searched this far round the pose (see rover.yaml)
+  loop_search_min_correspondences: 50
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
 
 perception:                    # detection cascade, the paper's section 3

@@ -113,6 +113,11 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   # nsrrc's open ground 35 and 50 left the odometry alone too long (ATE mean 3.3 and 11.6 m
   # against 2.2 m; SpcSlamParams::min_registration_correspondences).
   min_registration_correspondences: 20
+  # Loop edges searched from a grid of starts this far round the tracked pose, so that a pose
+  # metres off still closes its loop (0: the paper's K-nearest edges alone; see
+  # KeyframeParams::loop_search_radius_m), on at least this many correspondences.
+  loop_search_radius_m: 0.0
+  loop_search_min_correspondences: 50
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
 
 perception:                    # detection cascade, the paper's section 3

@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <cinttypes>
-#include <filesystem>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <numbers>
 
 #include <opencv2/imgproc.hpp>
@@ -64,6 +65,8 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.confirm_revolutions = config.slam.confirm_revolutions;
     slam.confirm_tolerance_m = config.slam.confirm_tolerance_m;
     slam.min_registration_correspondences = config.slam.min_registration_correspondences;
+    slam.keyframes.loop_search_radius_m = config.slam.loop_search_radius_m;
+    slam.keyframes.loop_search_min_correspondences = config.slam.loop_search_min_correspondences;
     slam.odometry_scale.enabled = config.slam.learn_odometry_scale;
     return slam;
 }
@@ -329,6 +332,13 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
     if (r.keyframe_added) ++keyframes_;
     // One line per revolution: whether CC-ICP's registration was taken, how far it moved the
     // prior, and the scores that decided it (diagnoses map corrections the odometry cannot do).
+    char keyframe_note[96] = "";
+    if (r.keyframe_added) {
+        std::snprintf(keyframe_note, sizeof keyframe_note,
+                      ", keyframe (%d edges, %d rejected; %d searched, %d found%s)", r.edges_added,
+                      r.edges_rejected, r.loop_searches, r.loop_search_edges,
+                      r.loop_closed ? "; loop closed" : "");
+    }
     log_->Log(hal::LogLevel::kDebug, "slam",
               "t %.2f reg %s (%d corr, rms %.3f m, icp step %.3f m %.4f rad) step %.3f m "
               "%.4f rad, eq7 %.3f eq6 %.3f, prior %.2f %.2f %.3f, pose %.2f %.2f %.3f, since "
@@ -344,7 +354,7 @@ void Autonomy::GlobalMapping(MonotonicTime now) {
               r.pose.y_m, r.pose.theta_rad, ToSeconds(r.scan_odometry_reference_stamp),
               r.scan_odometry_wheels_m, r.scan_odometry_lidar_m,
               r.scan_odometry_correspondences, slam_.odometry_scale(), odom.x_m, odom.y_m, odom.yaw_rad,
-              r.wheel_slip ? ", slip" : "", r.keyframe_added ? ", keyframe" : "");
+              r.wheel_slip ? ", slip" : "", keyframe_note);
     if (slam_.params().prior_in_map_frame && r.registration_accepted) {
         correction_queue_.TryPush({r.pose, slam_.RegistrationCovariance(), cloud.stamp});
     }

@@ -430,8 +430,11 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
         const std::vector<ScenePoint> scene = IcpScene(kf.scan, params_.max_edge_icp_points);
         ScoreParams edge_scores = params_.scores;
         edge_scores.epsilon_o = kp.edge_epsilon_o;
+        const bool searching = kp.loop_search_radius_m > 0.0;
         for (const auto& [distance, index] : near) {
             Keyframe& other = keyframes_[index];
+            // With the loop search on, edges back along the trajectory are its alone.
+            if (searching && kf.path_m - other.path_m >= kp.loop_min_path_m) continue;
             const ScanGridModel& model = ModelOf(other);
             // The new keyframe in the other's frame; CC-ICP between the two scans.
             const Pose2 initial = Se2Between(other.pose, pose);
@@ -460,6 +463,37 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
             }
         }
     }
+    if (!keyframes_.empty() && params_.apply_registrations && kp.loop_search_radius_m > 0.0) {
+        // The nearest older keyframes in reach of the tracked pose's possible error.
+        std::vector<std::pair<double, std::size_t>> older;
+        for (std::size_t i = 0; i < keyframes_.size(); ++i) {
+            const double d = Se2Distance(keyframes_[i].pose, pose);
+            if (kf.path_m - keyframes_[i].path_m >= kp.loop_min_path_m &&
+                d <= kp.max_edge_distance_m + kp.loop_search_radius_m) {
+                older.emplace_back(d, i);
+            }
+        }
+        std::sort(older.begin(), older.end());
+        const std::size_t searched =
+            std::min(older.size(), static_cast<std::size_t>(std::max(0, kp.loop_search_candidates)));
+        for (std::size_t n = 0; n < searched; ++n) {
+            Keyframe& other = keyframes_[older[n].second];
+            ++result->loop_searches;
+            const std::optional<Pose2> found =
+                SearchLoop(other, kf.scan, Se2Between(other.pose, pose));
+            if (!found) continue;
+            PoseGraphEdge edge;
+            edge.from = other.id;
+            edge.to = kf.id;
+            edge.measurement = *found;
+            edge.information = Information(kp.edge_sigma_xy_m, kp.edge_sigma_theta_rad);
+            graph_.AddEdge(edge);
+            ++result->edges_added;
+            ++result->loop_search_edges;
+            result->loop_closed = true;
+        }
+        if (result->loop_search_edges > 0) ++searched_loop_closures_;
+    }
     if (!keyframes_.empty() && !linked_previous) {
         // Keeps the graph connected: the tracked poses' relative motion.
         PoseGraphEdge chain;
@@ -474,6 +508,74 @@ void SpcSlam::AddKeyframe(ScanCloud scan, const Pose2& pose, const Pose2& prior_
         ++loop_closures_;
         optimisation_pending_ = true;
     }
+}
+
+std::optional<Pose2> SpcSlam::SearchLoop(Keyframe& other, const ScanCloud& scan,
+                                        const Pose2& initial) {
+    const KeyframeParams& kp = params_.keyframes;
+    const ScanGridModel& model = ModelOf(other);
+    CcIcpParams coarse_params = params_.icp;
+    coarse_params.max_iterations = std::max(1, kp.loop_search_coarse_iterations);
+    const CcIcp coarse_icp(coarse_params);
+    const std::vector<ScenePoint> coarse_scene = IcpScene(scan, kp.loop_search_icp_points);
+
+    struct Start {
+        Pose2 transform;
+        int correspondences = 0;
+    };
+    std::vector<Start> starts;
+    const double step_m = std::max(0.1, kp.loop_search_step_m);
+    const double step_rad = std::max(1e-3, kp.loop_search_angle_step_rad);
+    const int reach_xy = static_cast<int>(std::floor(kp.loop_search_radius_m / step_m + 1e-9));
+    const int reach_theta =
+        static_cast<int>(std::floor(std::max(0.0, kp.loop_search_angle_rad) / step_rad + 1e-9));
+    for (int ix = -reach_xy; ix <= reach_xy; ++ix) {
+        for (int iy = -reach_xy; iy <= reach_xy; ++iy) {
+            if (std::hypot(ix, iy) * step_m > kp.loop_search_radius_m + 1e-9) continue;
+            for (int it = -reach_theta; it <= reach_theta; ++it) {
+                const Pose2 seed{initial.x_m + ix * step_m, initial.y_m + iy * step_m,
+                                 WrapAngle(initial.theta_rad + it * step_rad)};
+                const CcIcpResult r = coarse_icp.Register(model.model(), coarse_scene, seed);
+                if (r.valid) starts.push_back({r.transform, r.correspondences});
+            }
+        }
+    }
+    if (starts.empty()) return std::nullopt;
+    std::sort(starts.begin(), starts.end(),
+              [](const Start& a, const Start& b) { return a.correspondences > b.correspondences; });
+    const auto distinct = [&](const Pose2& a, const Pose2& b) {
+        return Se2Distance(a, b) > kp.loop_search_distinct_m ||
+               std::abs(WrapAngle(a.theta_rad - b.theta_rad)) > kp.loop_search_distinct_rad;
+    };
+
+    // The best few places (one start each) refined with the full scene.
+    const std::vector<ScenePoint> scene = IcpScene(scan, params_.max_edge_icp_points);
+    std::optional<CcIcpResult> best;
+    std::vector<Pose2> refined_from;
+    for (const Start& start : starts) {
+        if (static_cast<int>(refined_from.size()) >= std::max(1, kp.loop_search_refined)) break;
+        bool seen = false;
+        for (const Pose2& r : refined_from) seen = seen || !distinct(r, start.transform);
+        if (seen) continue;
+        refined_from.push_back(start.transform);
+        CcIcpResult r = icp_.Register(model.model(), scene, start.transform);
+        if (r.valid && (!best || r.correspondences > best->correspondences)) best = std::move(r);
+    }
+    if (!best || best->correspondences < kp.loop_search_min_correspondences) return std::nullopt;
+    ScoreParams edge_scores = params_.scores;
+    edge_scores.epsilon_o = kp.edge_epsilon_o;
+    const ScanScores scores = ScoreScan(model.Lookup(), ToMapVoxels(scan, best->transform),
+                                        model.cell_size_m(), edge_scores);
+    if (!scores.registration_good) return std::nullopt;
+
+    // Unambiguous: the coarse fit there against the best coarse fit anywhere else.
+    int here = 0, elsewhere = 0;
+    for (const Start& start : starts) {
+        int& count = distinct(start.transform, best->transform) ? elsewhere : here;
+        count = std::max(count, start.correspondences);
+    }
+    if (elsewhere >= kp.loop_search_ambiguity_ratio * here) return std::nullopt;
+    return best->transform;
 }
 
 OptimisationResult SpcSlam::OptimiseIfPending(bool force) {

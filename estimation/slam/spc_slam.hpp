@@ -23,6 +23,9 @@
 //     chain edge to the previous keyframe when CC-ICP gave none;
 //  5. loop closure: an accepted edge to a vertex that is not the previous
 //     keyframe and lies at least loop_min_path_m back along the trajectory.
+//     With the loop search on (KeyframeParams::loop_search_radius_m), the edges
+//     to such vertices come from a multi-start search round the tracked pose
+//     instead of the K-nearest registrations.
 //     Then the pose graph is optimised and both maps are regenerated from the
 //     keyframe scans at the optimised poses (OptimiseIfPending).
 //
@@ -69,6 +72,34 @@ struct KeyframeParams {
     double edge_sigma_theta_rad = 0.005;
     double chain_sigma_xy_m = 0.3;  // chain edge from the tracked poses (no CC-ICP edge)
     double chain_sigma_theta_rad = 0.03;
+    // Loop search beyond the tracked pose's error. The K-nearest edges start CC-ICP from the
+    // tracked poses, so they close a loop only while the new keyframe is within CC-ICP's reach
+    // (max_correspondence_initial_m, 2 m) and max_correction_m of where the map has the old
+    // one. A pose led off by a few wrong registrations on open ground (simulated nsrrc, seed 1:
+    // 5 m and 4 deg within 60 s) then takes keyframes that fork the map, and the pose locks to
+    // the wrong copy. So a keyframe that closed no loop is registered against the nearest
+    // older keyframes (loop_min_path_m back along the trajectory, within max_edge_distance_m +
+    // loop_search_radius_m) from a grid of starts round the tracked relative pose: every
+    // loop_search_step_m in x and y out to loop_search_radius_m, every
+    // loop_search_angle_step_rad out to loop_search_angle_rad. Each start gets a short CC-ICP
+    // on loop_search_icp_points scene points; the best few are refined in full. An edge is
+    // taken only when the best refined registration pairs loop_search_min_correspondences
+    // points, passes eq. 7 with edge_epsilon_o, and no start that converged elsewhere (more
+    // than loop_search_distinct_m or _rad from it) pairs loop_search_ambiguity_ratio of its
+    // correspondences: a scene that fits two places is no evidence for either.
+    // loop_search_radius_m <= 0: no such search (the paper's K-nearest edges alone).
+    double loop_search_radius_m = 0.0;
+    double loop_search_step_m = 2.0;
+    double loop_search_angle_rad = 0.1;
+    double loop_search_angle_step_rad = 0.05;
+    int loop_search_candidates = 2;          // older keyframes searched per new keyframe
+    int loop_search_icp_points = 250;        // scene points of the coarse registrations
+    int loop_search_coarse_iterations = 8;
+    int loop_search_refined = 3;             // best coarse starts refined in full
+    int loop_search_min_correspondences = 50;
+    double loop_search_ambiguity_ratio = 0.8;
+    double loop_search_distinct_m = 1.0;
+    double loop_search_distinct_rad = 0.03;
 };
 
 // Wheel-slip check by lidar odometry. Each revolution's scan is registered
@@ -263,6 +294,8 @@ struct SlamStepResult {
     std::int64_t keyframe_id = -1;
     int edges_added = 0;
     int edges_rejected = 0;
+    int loop_searches = 0;        // older keyframes searched beyond the tracked error
+    int loop_search_edges = 0;    // edges those searches added
     std::uint64_t map_revision = 0;
     CcIcpResult icp;    // residuals_m left empty
     ScanScores scores;  // of the registered scan against the global map
@@ -337,6 +370,8 @@ class SpcSlam {
     // (optimised) poses.
     std::vector<Pose2> CorrectedTrajectory() const;
     int loop_closures() const { return loop_closures_; }
+    // Loop closures by the search beyond the tracked error (KeyframeParams::loop_search_*).
+    int searched_loop_closures() const { return searched_loop_closures_; }
     int optimisations() const { return optimisations_; }
     // The result of the latest MapScan.
     const SlamStepResult& last_step() const { return last_step_; }
@@ -356,6 +391,10 @@ class SpcSlam {
     RegistrationVerdict ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
                                           double step_m, double step_rad);
     const ScanGridModel& ModelOf(Keyframe& keyframe);
+    // KeyframeParams::loop_search_*: the new keyframe (`scan`, tracked relative pose `initial`
+    // in `other`'s frame) registered against `other` from the grid of starts; the edge's
+    // measurement when the search found one unambiguous place.
+    std::optional<Pose2> SearchLoop(Keyframe& other, const ScanCloud& scan, const Pose2& initial);
     // The maps of an optimisation built a few keyframes per call (map_rebuild_keyframes_per_call).
     struct MapRebuild {
         std::vector<Pose2> poses;  // optimised poses of keyframes_[0, poses.size())
@@ -433,6 +472,7 @@ class SpcSlam {
     std::optional<GlobalMap> spare_global_map_;
     std::optional<DrivabilityMap> spare_drivability_;
     int loop_closures_ = 0;
+    int searched_loop_closures_ = 0;
     int optimisations_ = 0;
     SlamStepResult last_step_;
     std::uint64_t map_revision_ = 0;

@@ -144,6 +144,10 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
     s->AddInt("slam.min_registration_correspondences",
               &c->slam.min_registration_correspondences, 1, 100000,
               "a registration on fewer correspondences keeps the odometry's pose");
+    s->AddDouble("slam.loop_search_radius_m", &c->slam.loop_search_radius_m, 0, 50,
+                 "loop edges searched this far round the tracked pose (m; 0: K-nearest alone)");
+    s->AddInt("slam.loop_search_min_correspondences", &c->slam.loop_search_min_correspondences,
+              1, 100000, "a searched loop edge pairs at least this many points");
     s->AddBool("slam.learn_odometry_scale", &c->slam.learn_odometry_scale,
                "learn the wheels' slip from registrations and scale the odometry by it");
 

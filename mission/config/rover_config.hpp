@@ -110,6 +110,10 @@ struct SlamSection {
     // A registration on fewer correspondences keeps the prior; below CC-ICP's own minimum
     // of 20 it changes nothing (SpcSlamParams::min_registration_correspondences).
     int min_registration_correspondences = 20;
+    // Loop edges by a search this far round the tracked pose (0: the K-nearest edges alone);
+    // see KeyframeParams::loop_search_radius_m.
+    double loop_search_radius_m = 0.0;
+    int loop_search_min_correspondences = 50;  // ... on at least this many correspondences
     // The wheels' translation scale learnt from registrations (SpcSlamParams::odometry_scale).
     bool learn_odometry_scale = true;
 };
