@@ -29,8 +29,6 @@ constexpr double kStallSpeed_m_s = 0.2;
 constexpr double kStallTime_s = 4.0;
 constexpr double kStallDistance_m = 0.3;
 constexpr double kStallProgressFraction = 0.25;  // of the commanded distance, per window
-constexpr double kBackoffTime_s = 2.5;
-constexpr double kBackoffSpeed_m_s = 0.3;
 constexpr std::size_t kMaxBlockedPlaces = 256;
 constexpr double kTrailStep_m = 0.5;         // driven-trail spacing
 constexpr double kTrailMaxStep_m = 3.0;      // longer trail steps (a map jump) are not trusted
@@ -522,8 +520,8 @@ void Autonomy::Drive(MonotonicTime now) {
                 coverage_tracker_.SetCruiseSpeed(
                     control::CruiseSpeedFor(cruise_policy_, remaining_m, left_s));
             }
-            if (now < backoff_until_) {
-                twist.linear_m_s = -kBackoffSpeed_m_s;
+            if (back_off_.Active(pose.Position(), now)) {
+                twist = back_off_.Command();
             } else if (coverage_tracker_.has_path()) {
                 const control::TrackerOutput out = coverage_tracker_.Update(pose, speed);
                 twist = out.twist;
@@ -549,10 +547,11 @@ void Autonomy::Drive(MonotonicTime now) {
                 first.class_id = drive_order_.servo_start->class_id;
                 servo_.Start(first, pose, now);
             }
-            if (now < backoff_until_ && servo_.state() == control::ServoState::kApproaching) {
+            if (servo_.state() == control::ServoState::kApproaching &&
+                back_off_.Active(pose.Position(), now)) {
                 // A sighting right after a stall or a blocked approach: back off from what
                 // held the rover first (it stood there and was judged blocked again at once).
-                twist.linear_m_s = -kBackoffSpeed_m_s;
+                twist = back_off_.Command();
                 status.servo = ServoOutcome::kTracking;
                 break;
             }
@@ -583,8 +582,8 @@ void Autonomy::Drive(MonotonicTime now) {
             break;
         }
         case DriveMode::kGoHome: {
-            if (now < backoff_until_) {
-                twist.linear_m_s = -kBackoffSpeed_m_s;
+            if (back_off_.Active(pose.Position(), now)) {
+                twist = back_off_.Command();
                 home_planned_ = false;  // planned anew round the stall place
                 break;
             }
@@ -626,7 +625,7 @@ void Autonomy::Drive(MonotonicTime now) {
     // servo has its own time-out).
     const bool watched = drive_order_.mode == DriveMode::kFollowCoverage ||
                          drive_order_.mode == DriveMode::kGoHome;
-    const bool driving = watched && now >= backoff_until_ && std::abs(speed) >= kStallSpeed_m_s;
+    const bool driving = watched && !back_off_.Pending(now) && std::abs(speed) >= kStallSpeed_m_s;
     // Judged per window of kStallTime_s: the net move against what the wheels
     // were told to drive. An anchor reset on every 0.3 m excursion never fired
     // on nsrrc while the rover stood stuck for 520 s at 2 m/s, because the map
@@ -665,13 +664,14 @@ void Autonomy::MarkStall(const control::PlanarPose& pose, MonotonicTime now, con
     const StallMark mark = MarkForStall(pose, stall_positions_);
     if (stall_positions_.size() < kMaxBlockedPlaces) stall_positions_.push_back(pose.Position());
     blocked_queue_.TryPush(mark);
-    backoff_until_ = now + FromSeconds(kBackoffTime_s);
+    back_off_.Start(pose.Position(), mark.earlier_stalls, now);
+    commander_.Stop();  // the wheels spin against what holds the rover: no ramp to wait for
     ++stalls_;
     log_->Log(hal::LogLevel::kWarning, "drive",
-              "%s at (%.1f, %.1f) m: backing off, %.1f m round (%.1f, %.1f) m marked blocked "
-              "(%d stalls here before)",
-              what, pose.x_m, pose.y_m, mark.radius_m, mark.centre_m.x(), mark.centre_m.y(),
-              mark.earlier_stalls);
+              "%s at (%.1f, %.1f) m: backing off %.1f m, %.1f m round (%.1f, %.1f) m marked "
+              "blocked (%d stalls here before)",
+              what, pose.x_m, pose.y_m, back_off_.distance_m(), mark.radius_m, mark.centre_m.x(),
+              mark.centre_m.y(), mark.earlier_stalls);
 }
 
 void Autonomy::OnOtherCanFrame(const hal::CanFrame& frame) {

@@ -36,6 +36,7 @@
 #include "control/kinematics/drive_kinematics.hpp"
 #include "control/safety/safety_supervisor.hpp"
 #include "control/servo/visual_servo.hpp"
+#include "control/tracking/back_off.hpp"
 #include "control/tracking/cruise_policy.hpp"
 #include "control/tracking/drive_to_pose.hpp"
 #include "control/tracking/path_tracker.hpp"
@@ -289,7 +290,7 @@ class Autonomy final : public RoverListener {
     // the lidar map missed, a wheel in a hole). The place ahead is marked
     // blocked, the rover backs off, and the coverage path is replanned.
     control::ProgressWatch stall_watch_;  // |commanded speed| against the map pose's move
-    MonotonicTime backoff_until_{};
+    control::BackOff back_off_;
     std::vector<Eigen::Vector2d> stall_positions_;  // control task: where the rover stalled
     hal::SpscQueue<StallMark, 8> blocked_queue_;  // control -> background
     // The way home is planned by the background group (a configuration space
