@@ -14,6 +14,7 @@
 namespace forager::estimation::slam {
 namespace {
 
+using testing::FlatWorldConfig;
 using testing::MakeForestWorld;
 using testing::SamplePath;
 using testing::SimulateScan;
@@ -84,18 +85,7 @@ TEST(SpcSlamLoopSearch, ACorridorThatFitsEveryPlaceAlongItClosesNothing) {
     // Given a corridor between two straight hedges 160 m long and nothing else, and a rover
     // that drives 40 m along it and back, tracked 4 m short on the way back: along the
     // corridor its scans fit every place alike
-    hal::sim::WorldConfig c;
-    c.name = "corridor";
-    c.boundary.size_x_m = 160.0;
-    c.boundary.size_y_m = 80.0;
-    c.terrain.margin_m = 50.0;
-    c.terrain.hill_amplitude_m = 0.0;
-    c.terrain.roughness_amplitude_m = 0.0;
-    c.samples.count = 0;
-    c.start.automatic = false;
-    c.start.x_m = 80.0;
-    c.start.y_m = 40.0;
-    hal::sim::World world = hal::sim::GenerateWorld(c);
+    hal::sim::World world = hal::sim::GenerateWorld(FlatWorldConfig("corridor", 160.0, 80.0));
     world.AddHedge(80.0, 36.0, 0.0, 160.0, 0.8, 1.2);
     world.AddHedge(80.0, 44.0, 0.0, 160.0, 0.8, 1.2);
     world.Finalize();

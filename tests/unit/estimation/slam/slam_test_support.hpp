@@ -25,24 +25,31 @@ inline constexpr double kHdl32ElevationDeg[32] = {
     -2.67,  -22.67, -1.33,  -21.33, 0.00,   -20.00, 1.33,   -18.67, 2.67,   -17.33, 4.00,
     -16.00, 5.33,   -14.67, 6.67,   -13.33, 8.00,   -12.00, 9.33,   -10.67, 10.67};
 
-// Flat world of size_m x size_m (x, y from 0) with obstacles scattered at
-// random, none within clear_m of the segments of `keep_clear` (the path).
-inline hal::sim::World MakeForestWorld(std::uint64_t seed, double size_m,
-                                       const std::vector<Eigen::Vector2d>& keep_clear,
-                                       double clear_m = 3.0, int trees = 70) {
+// A flat, empty world of size_x_m x size_y_m (x, y from 0), no samples, the start in the
+// middle; the caller adds obstacles.
+inline hal::sim::WorldConfig FlatWorldConfig(const char* name, double size_x_m, double size_y_m) {
     hal::sim::WorldConfig c;
-    c.name = "slam-test";
-    c.seed = seed;
-    c.boundary.size_x_m = size_m;
-    c.boundary.size_y_m = size_m;
+    c.name = name;
+    c.boundary.size_x_m = size_x_m;
+    c.boundary.size_y_m = size_y_m;
     c.terrain.margin_m = 50.0;
     c.terrain.hill_amplitude_m = 0.0;
     c.terrain.roughness_amplitude_m = 0.0;
     c.terrain.max_drivable_slope_deg = 30.0;
     c.samples.count = 0;
     c.start.automatic = false;
-    c.start.x_m = 0.5 * size_m;
-    c.start.y_m = 0.5 * size_m;
+    c.start.x_m = 0.5 * size_x_m;
+    c.start.y_m = 0.5 * size_y_m;
+    return c;
+}
+
+// Flat world of size_m x size_m (x, y from 0) with obstacles scattered at
+// random, none within clear_m of the segments of `keep_clear` (the path).
+inline hal::sim::World MakeForestWorld(std::uint64_t seed, double size_m,
+                                       const std::vector<Eigen::Vector2d>& keep_clear,
+                                       double clear_m = 3.0, int trees = 70) {
+    hal::sim::WorldConfig c = FlatWorldConfig("slam-test", size_m, size_m);
+    c.seed = seed;
     hal::sim::World w = hal::sim::GenerateWorld(c);
     std::mt19937 rng(static_cast<std::uint32_t>(seed));
     std::uniform_real_distribution<double> u(0.0, 1.0);
