@@ -115,7 +115,8 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   min_registration_correspondences: 20
   # Loop edges searched from a grid of starts this far round the tracked pose, so that a pose
   # metres off still closes its loop (0: the paper's K-nearest edges alone; see
-  # KeyframeParams::loop_search_radius_m), on at least this many correspondences.
+  # KeyframeParams::loop_search_radius_m), on at least this many correspondences. Off: on the
+  # whole nsrrc mission 6 m ended 30.4 m from home against 0.51 m without (README, Status).
   loop_search_radius_m: 0.0
   loop_search_min_correspondences: 50
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out

@@ -87,7 +87,10 @@ struct KeyframeParams {
     // points, passes eq. 7 with edge_epsilon_o, and no start that converged elsewhere (more
     // than loop_search_distinct_m or _rad from it) pairs loop_search_ambiguity_ratio of its
     // correspondences: a scene that fits two places is no evidence for either.
-    // loop_search_radius_m <= 0: no such search (the paper's K-nearest edges alone).
+    // loop_search_radius_m <= 0: no such search (the paper's K-nearest edges alone), the
+    // default: the whole simulated nsrrc mission (seed 1, no cameras) with 6 m came home
+    // 30.4 m off against 0.51 m without; both graphs hold wrong edges (chi2 ~2000), which a
+    // search that only adds edges does not take out.
     double loop_search_radius_m = 0.0;
     double loop_search_step_m = 2.0;
     double loop_search_angle_rad = 0.1;
