@@ -1060,6 +1060,33 @@ RunRecord Autonomy::Record() const {
     r.planned_path = published_path_;
     r.keyframes = keyframes_;
     r.loop_closures = static_cast<std::uint64_t>(slam_.loop_closures());
+    {
+        // Keyframe ids are increasing; a chain edge carries the chain's weaker information.
+        const auto& keyframes = slam_.keyframes();
+        const auto& kp = slam_.params().keyframes;
+        const double icp_information_xy = 1.0 / (kp.edge_sigma_xy_m * kp.edge_sigma_xy_m);
+        const auto stamp_of = [&](std::int64_t id) -> std::optional<double> {
+            const auto it = std::lower_bound(
+                keyframes.begin(), keyframes.end(), id,
+                [](const estimation::slam::Keyframe& kf, std::int64_t v) { return kf.id < v; });
+            if (it == keyframes.end() || it->id != id) return std::nullopt;
+            return ToSeconds(it->scan.stamp);
+        };
+        for (const auto& e : slam_.pose_graph().edges()) {
+            const auto from = stamp_of(e.from), to = stamp_of(e.to);
+            if (!from || !to) continue;
+            GraphEdgeRecord g;
+            g.from_t_s = *from;
+            g.to_t_s = *to;
+            g.x_m = e.measurement.x_m;
+            g.y_m = e.measurement.y_m;
+            g.theta_rad = e.measurement.theta_rad;
+            g.kind = e.information(0, 0) < 0.5 * icp_information_xy ? GraphEdgeKind::kChain
+                     : e.to == e.from + 1                             ? GraphEdgeKind::kSequential
+                                                                      : GraphEdgeKind::kLoop;
+            r.graph_edges.push_back(g);
+        }
+    }
     r.replans = replans_;
     r.stalls = stalls_;
     r.wheel_slip_revolutions = slam_.wheel_slip_revolutions();

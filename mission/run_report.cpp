@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -63,6 +64,48 @@ std::optional<Eigen::Vector2d> TruthAt(const std::vector<StampedPose>& truth, do
     const double span = b.t_s - a.t_s;
     const double u = span > 0 ? (t - a.t_s) / span : 0.0;
     return Eigen::Vector2d(a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m));
+}
+
+// The truth pose at t: positions interpolated, the heading along the shorter turn.
+std::optional<StampedPose> TruthPoseAt(const std::vector<StampedPose>& truth, double t) {
+    if (truth.empty() || t < truth.front().t_s - 1e-6 || t > truth.back().t_s + 1e-6) {
+        return std::nullopt;
+    }
+    auto it = std::lower_bound(truth.begin(), truth.end(), t,
+                               [](const StampedPose& p, double v) { return p.t_s < v; });
+    if (it == truth.begin()) return *it;
+    if (it == truth.end()) return truth.back();
+    const StampedPose& b = *it;
+    const StampedPose& a = *(it - 1);
+    const double span = b.t_s - a.t_s;
+    const double u = span > 0 ? (t - a.t_s) / span : 0.0;
+    const double turn = std::remainder(b.yaw_rad - a.yaw_rad, 2.0 * std::numbers::pi);
+    return StampedPose{t, a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m),
+                       a.yaw_rad + u * turn};
+}
+
+// Counts the edges per kind, and with the truth those off it by more than kGraphEdgeOff*.
+void TallyGraphEdges(const RunRecord& record, RunSummary* s) {
+    for (GraphEdgeTally* t : {&s->sequential_edges, &s->loop_edges, &s->chain_edges}) {
+        *t = GraphEdgeTally{0, record.truth.empty() ? -1 : 0};
+    }
+    for (const GraphEdgeRecord& e : record.graph_edges) {
+        GraphEdgeTally& t = e.kind == GraphEdgeKind::kLoop    ? s->loop_edges
+                            : e.kind == GraphEdgeKind::kChain ? s->chain_edges
+                                                              : s->sequential_edges;
+        ++t.edges;
+        const auto from = TruthPoseAt(record.truth, e.from_t_s);
+        const auto to = TruthPoseAt(record.truth, e.to_t_s);
+        if (!from || !to) continue;
+        const double c = std::cos(from->yaw_rad), sn = std::sin(from->yaw_rad);
+        const double dx = to->x_m - from->x_m, dy = to->y_m - from->y_m;
+        const double true_x = c * dx + sn * dy, true_y = -sn * dx + c * dy;
+        const double true_theta = to->yaw_rad - from->yaw_rad;
+        if (std::hypot(e.x_m - true_x, e.y_m - true_y) > kGraphEdgeOffM ||
+            std::abs(std::remainder(e.theta_rad - true_theta, 2.0 * std::numbers::pi)) > kGraphEdgeOffRad) {
+            ++t.off_truth;
+        }
+    }
 }
 
 // An SVG line chart of one series, for the HTML report.
@@ -153,6 +196,7 @@ RunSummary Summarise(const RunRecord& record, double sample_match_radius_m) {
     s.ate_mean_m = n ? sum / n : std::nan("");
     if (n == 0) s.ate_max_m = std::nan("");
     for (const TaskTiming& t : record.tasks) s.deadline_misses += t.deadline_misses;
+    TallyGraphEdges(record, &s);
     return s;
 }
 
@@ -173,7 +217,15 @@ std::string ReportJson(const RunRecord& r, const RunSummary& s) {
       << ",\n  \"ate_max_m\": " << Num(s.ate_max_m, 4)
       << ",\n  \"home_distance_m\": " << Num(s.home_distance_m, 3)
       << ",\n  \"deadline_misses\": " << s.deadline_misses << ",\n  \"keyframes\": " << r.keyframes
-      << ",\n  \"loop_closures\": " << r.loop_closures << ",\n  \"replans\": " << r.replans
+      << ",\n  \"loop_closures\": " << r.loop_closures;
+    // {"edges": n, "off_truth": k}: off by more than 0.5 m or 0.02 rad (-1: no truth).
+    for (const auto& [key, tally] : {std::pair{"graph_sequential_edges", &s.sequential_edges},
+                                     std::pair{"graph_loop_edges", &s.loop_edges},
+                                     std::pair{"graph_chain_edges", &s.chain_edges}}) {
+        j << ",\n  \"" << key << "\": {\"edges\": " << tally->edges
+          << ", \"off_truth\": " << tally->off_truth << "}";
+    }
+    j << ",\n  \"replans\": " << r.replans
       << ",\n  \"stalls\": " << r.stalls
       << ",\n  \"wheel_slip_revolutions\": " << r.wheel_slip_revolutions
       << ",\n  \"imu_holds\": " << r.imu_holds;
@@ -390,6 +442,14 @@ std::string ReportHtml(const RunRecord& r, const RunSummary& s) {
       << Num(s.ate_mean_m, 3) << "</td><td>" << Num(s.ate_max_m, 3) << "</td><td>"
       << Num(s.home_distance_m, 2) << "</td><td>" << s.deadline_misses << "</td><td>"
       << r.keyframes << "</td><td>" << r.loop_closures << "</td></tr></table>\n";
+    if (s.loop_edges.off_truth >= 0) {
+        h << "<p>Pose graph: " << s.sequential_edges.edges << " sequential, "
+          << s.loop_edges.edges << " loop and " << s.chain_edges.edges
+          << " chain edges, of which " << s.sequential_edges.off_truth << ", "
+          << s.loop_edges.off_truth << " and " << s.chain_edges.off_truth
+          << " are off the truth by more than " << Num(kGraphEdgeOffM, 1) << " m or "
+          << Num(kGraphEdgeOffRad, 2) << " rad.</p>\n";
+    }
     h << "<h2>Map</h2><p>Drivability map (black: not drivable, grey: overhang, white: free), "
       << "boundary (green), sectors (blue), planned path (pale), path driven (orange: truth, "
       << "black: estimate), true samples (green circle: collected, red: missed), detections "

@@ -55,6 +55,28 @@ struct TaskTiming {
     std::uint64_t deadline_misses = 0;
 };
 
+// A pose-graph edge, to be checked against the truth: when its two keyframes' scans were
+// taken, and the measured pose of `to` in `from`'s frame.
+enum class GraphEdgeKind : std::uint8_t {
+    kSequential,  // CC-ICP between consecutive keyframes
+    kLoop,        // CC-ICP to an earlier keyframe (K-nearest or the loop search)
+    kChain,       // the tracked poses' motion, where CC-ICP gave no edge to the previous one
+};
+
+struct GraphEdgeRecord {
+    double from_t_s = 0.0, to_t_s = 0.0;
+    double x_m = 0.0, y_m = 0.0, theta_rad = 0.0;
+    GraphEdgeKind kind = GraphEdgeKind::kSequential;
+};
+
+// Edges of one kind, and how many of them the truth says are wrong.
+struct GraphEdgeTally {
+    int edges = 0;
+    int off_truth = -1;  // off by more than kGraphEdgeOff*; -1 without ground truth
+};
+inline constexpr double kGraphEdgeOffM = 0.5;
+inline constexpr double kGraphEdgeOffRad = 0.02;
+
 struct RunRecord {
     std::string world;     // sim world name, empty on hardware
     std::uint64_t seed = 0;
@@ -83,6 +105,7 @@ struct RunRecord {
     std::vector<TaskTiming> tasks;
     std::uint64_t keyframes = 0;
     std::uint64_t loop_closures = 0;
+    std::vector<GraphEdgeRecord> graph_edges;  // the final pose graph's
     std::uint64_t replans = 0;
     std::uint64_t stalls = 0;  // the rover was held and backed off
     std::uint64_t wheel_slip_revolutions = 0;  // revolutions whose odometry took the lidar's motion
@@ -113,6 +136,9 @@ struct RunSummary {
     double ate_max_m = 0.0;
     double home_distance_m = 0.0;  // final position to the start
     std::uint64_t deadline_misses = 0;
+    // The final pose graph's edges by kind, checked against the truth: wrong edges are what
+    // an optimisation cannot reconcile (its chi2 in the thousands on whole missions).
+    GraphEdgeTally sequential_edges, loop_edges, chain_edges;
 };
 
 RunSummary Summarise(const RunRecord& record, double sample_match_radius_m = 1.5);

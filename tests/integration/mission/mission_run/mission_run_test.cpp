@@ -51,6 +51,11 @@ TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
         EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
     }
     EXPECT_NE(ReadWholeFile(dir / "report.html").find("Mission events"), std::string::npos);
+    // The pose graph checked against the truth: none of its loop edges is wrong here.
+    const std::size_t loop_edges = report.find("\"graph_loop_edges\": {\"edges\": ");
+    ASSERT_NE(loop_edges, std::string::npos) << report;
+    const std::string line = report.substr(loop_edges, report.find('\n', loop_edges) - loop_edges);
+    EXPECT_NE(line.find("\"off_truth\": 0}"), std::string::npos) << line;
     EXPECT_EQ(ReadWholeFile(dir / "drivability.pgm").rfind("P5", 0), 0u);
 }
 
