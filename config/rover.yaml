@@ -124,7 +124,13 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
 perception:                    # detection cascade, the paper's section 3
   enabled: true
   models_dir: config/models
-  min_probability: 0.7         # a sighting this probable starts an approach
+  # Presence detection (the paper's 3.2.1) off: it rejected whole frames with a sample in
+  # plain view (nsrrc, seed 1: a wood cube 1-4 m ahead, 70 frames, none passed). Without it
+  # every frame is localized and classified, about 1 ms more (README, Status).
+  presence_detection: false
+  # Three sightings this probable start an approach. 0.9, not 0.7: yellow flowers are called
+  # "stone" at 0.5-0.9 and the true samples at 0.8-1.0 (README, Status).
+  min_probability: 0.9
   max_range_m: 4.5             # farther detections are not trusted (section 5.2: README)
   footprint_overlap: 0.8       # sweep pitch = this x the cameras' ground band width
 

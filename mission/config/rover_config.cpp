@@ -154,6 +154,8 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
     s->AddBool("perception.enabled", &c->perception.enabled, "run the detection cascade");
     s->AddString("perception.models_dir", &c->perception.models_dir, {},
                  "folder of the detector model files");
+    s->AddBool("perception.presence_detection", &c->perception.presence_detection,
+               "reject frames by presence detection before localization (the paper's 3.2.1)");
     s->AddDouble("perception.min_probability", &c->perception.min_probability, 0, 1,
                  "classifier probability that starts an approach");
     s->AddDouble("perception.max_range_m", &c->perception.max_range_m, 0.5, 50,

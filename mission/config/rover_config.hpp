@@ -122,7 +122,14 @@ struct SlamSection {
 struct PerceptionSection {
     bool enabled = true;
     std::string models_dir = "config/models";  // presence + classifier models
-    double min_probability = 0.7;  // a sighting starts an approach at this probability
+    // The paper's presence detection (3.2.1) before localization. Off by
+    // default: it saves about 1 ms of a frame's 4-5 ms, but it judges a whole
+    // frame by its saliency histogram and rejected a brown wood cube 1-4 m
+    // ahead on brown grass, beside a green patch's edge, in every one of 70
+    // frames (nsrrc, seed 1). The data set's recall is 0.916 without it and
+    // 0.851 with it at the same precision (bench-perception.json, cascade.*).
+    bool presence_detection = false;
+    double min_probability = 0.9;  // a sighting starts an approach at this probability
     double max_range_m = 4.5;      // detections farther than this are not trusted
     double footprint_overlap = 0.8;  // sweep pitch = this x the cameras' ground band width
 };
