@@ -50,23 +50,8 @@ std::string HtmlEscape(const std::string& s) {
     return out;
 }
 
-// Truth at time t by linear interpolation (truth sorted by time).
-std::optional<Eigen::Vector2d> TruthAt(const std::vector<StampedPose>& truth, double t) {
-    if (truth.empty() || t < truth.front().t_s - 1e-6 || t > truth.back().t_s + 1e-6) {
-        return std::nullopt;
-    }
-    auto it = std::lower_bound(truth.begin(), truth.end(), t,
-                               [](const StampedPose& p, double v) { return p.t_s < v; });
-    if (it == truth.begin()) return Eigen::Vector2d(it->x_m, it->y_m);
-    if (it == truth.end()) return Eigen::Vector2d(truth.back().x_m, truth.back().y_m);
-    const StampedPose& b = *it;
-    const StampedPose& a = *(it - 1);
-    const double span = b.t_s - a.t_s;
-    const double u = span > 0 ? (t - a.t_s) / span : 0.0;
-    return Eigen::Vector2d(a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m));
-}
-
-// The truth pose at t: positions interpolated, the heading along the shorter turn.
+// The truth pose at t (truth sorted by time): positions interpolated linearly, the heading
+// along the shorter turn; nullopt outside the truth's time span.
 std::optional<StampedPose> TruthPoseAt(const std::vector<StampedPose>& truth, double t) {
     if (truth.empty() || t < truth.front().t_s - 1e-6 || t > truth.back().t_s + 1e-6) {
         return std::nullopt;
@@ -186,8 +171,8 @@ RunSummary Summarise(const RunRecord& record, double sample_match_radius_m) {
     double sum = 0.0;
     int n = 0;
     for (const StampedPose& e : record.estimate) {
-        if (auto t = TruthAt(record.truth, e.t_s)) {
-            const double err = (Eigen::Vector2d(e.x_m, e.y_m) - *t).norm();
+        if (auto t = TruthPoseAt(record.truth, e.t_s)) {
+            const double err = std::hypot(e.x_m - t->x_m, e.y_m - t->y_m);
             sum += err;
             s.ate_max_m = std::max(s.ate_max_m, err);
             ++n;
