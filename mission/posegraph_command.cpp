@@ -80,7 +80,7 @@ std::string PoseGraphHelp() {
            "  --tum FILE              write the optimised vertices as a TUM trajectory\n"
            "                          (timestamp = vertex id)\n"
            "  --iterations N          solver iteration limit, 0..100000 (default 100)\n"
-           "  --robust-width W        Huber loss width on the whitened residual, sqrt of\n"
+           "  --robust-width W        robust loss width on the whitened residual, sqrt of\n"
            "                          chi-square units; 0 = plain least squares (default 0)\n"
            "  --init MODE             initial estimates: odometry = chain the edges from the\n"
            "                          root vertex (odometry edges first, loop closures only\n"
@@ -88,6 +88,8 @@ std::string PoseGraphHelp() {
            "                          vertex estimates; file = the file's estimates; auto =\n"
            "                          file when every vertex an edge names has an estimate,\n"
            "                          otherwise odometry (default auto)\n"
+           "  --robust-loss L         huber or cauchy: the kernel --robust-width sets\n"
+           "                          (default huber)\n"
            "  --threads N             solver threads, 1..64 (default 1)\n";
 }
 
@@ -102,7 +104,7 @@ int PoseGraphCommand(const std::vector<std::string>& argv) {
         std::vector<std::string> words;
         for (const auto& a : argv) words.push_back(a == "-o" ? "--out" : a);
         const Args args(words, {},
-                        {"out", "tum", "iterations", "robust-width", "init", "threads"});
+                        {"out", "tum", "iterations", "robust-width", "robust-loss", "init", "threads"});
         if (args.positional().empty()) return Usage("missing the pose-graph file");
         if (args.positional().size() > 1) {
             return Usage("unexpected argument '" + args.positional()[1] + "'");
@@ -113,6 +115,13 @@ int PoseGraphCommand(const std::vector<std::string>& argv) {
         options.max_iterations = static_cast<int>(args.Integer("iterations", 0, 100000).value_or(100));
         options.robust_loss_width = args.Number("robust-width", 0.0, 1e9).value_or(0.0);
         options.threads = static_cast<int>(args.Integer("threads", 1, 64).value_or(1));
+        if (const auto loss = args.Value("robust-loss")) {
+            if (*loss == "cauchy") {
+                options.robust_loss = est::RobustLoss::kCauchy;
+            } else if (*loss != "huber") {
+                return Usage("option '--robust-loss': '" + *loss + "' is not huber or cauchy");
+            }
+        }
         if (const auto mode = args.Value("init")) {
             if (*mode == "odometry") {
                 init = InitMode::kOdometry;

@@ -11,6 +11,16 @@
 
 namespace forager::estimation {
 
+const char* ToString(RobustLoss loss) {
+    switch (loss) {
+        case RobustLoss::kHuber:
+            return "huber";
+        case RobustLoss::kCauchy:
+            return "cauchy";
+    }
+    return "huber";
+}
+
 double NormalizeAngle(double angle_rad) {
     if (!std::isfinite(angle_rad)) return angle_rad;
     double a = std::remainder(angle_rad, 2.0 * M_PI);  // [-pi, pi]
@@ -209,7 +219,11 @@ PoseGraphSummary PoseGraph::Optimize(const PoseGraphOptions& options) {
     // (and is destroyed first).
     std::unique_ptr<ceres::LossFunction> loss;
     if (options.robust_loss_width > 0.0) {
-        loss = std::make_unique<ceres::HuberLoss>(options.robust_loss_width);
+        if (options.robust_loss == RobustLoss::kCauchy) {
+            loss = std::make_unique<ceres::CauchyLoss>(options.robust_loss_width);
+        } else {
+            loss = std::make_unique<ceres::HuberLoss>(options.robust_loss_width);
+        }
     }
     ceres::Problem::Options problem_options;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;

@@ -28,9 +28,16 @@ struct PoseGraphEdge {
     Eigen::Matrix3d information = Eigen::Matrix3d::Identity();  // order x, y, theta
 };
 
+// The robust kernel on each edge's whitened residual. Huber's influence
+// stays linear beyond its width, so an edge metres off still pulls the graph
+// with constant force; Cauchy's falls off (redescends), so such an edge
+// counts for little once the others disagree with it.
+enum class RobustLoss : std::uint8_t { kHuber, kCauchy };
+const char* ToString(RobustLoss loss);
+
 struct PoseGraphOptions {
     int max_iterations = 100;
-    // Huber loss width on the whitened residual (sqrt of chi-square units);
+    // Robust loss width on the whitened residual (sqrt of chi-square units);
     // 0 disables the robust loss.
     double robust_loss_width = 0.0;
     double function_tolerance = 1e-9;
@@ -40,6 +47,7 @@ struct PoseGraphOptions {
     // takes 28 iterations instead of 400+ at Ceres' default of 1e4.
     double initial_trust_region_radius = 1e8;
     int threads = 1;
+    RobustLoss robust_loss = RobustLoss::kHuber;  // the kernel robust_loss_width sets
 };
 
 struct PoseGraphSummary {

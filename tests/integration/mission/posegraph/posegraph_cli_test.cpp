@@ -87,6 +87,9 @@ TEST(ForagerPosegraph, BadArgumentsAndMissingFiles) {
     r = RunForager("posegraph a.g2o --init magic");
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(r.output.find("--init"), std::string::npos) << r.output;
+    r = RunForager("posegraph a.g2o --robust-loss tukey");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("not huber or cauchy"), std::string::npos) << r.output;
     r = RunForager("posegraph /nonexistent/graph.g2o");
     EXPECT_EQ(r.exit_code, 1) << r.output;
     EXPECT_NE(r.output.find("cannot open"), std::string::npos) << r.output;

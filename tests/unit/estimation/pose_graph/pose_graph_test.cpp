@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 namespace est = forager::estimation;
@@ -212,6 +213,42 @@ TEST(PoseGraph, RobustLossDownweightsOneWrongLoopClosure) {
     // solution stays much closer to the truth
     EXPECT_GT(worst_position_error(plain), 0.3);
     EXPECT_LT(worst_position_error(robust), 0.5 * worst_position_error(plain));
+}
+
+TEST(PoseGraph, CauchyLossRejectsAWrongLoopClosureMoreThanHuber) {
+    // Given the clean loop with the wrong closure of the test above
+    auto make = [] {
+        SquareLoop loop = MakeSquareLoop(10, 0.002, 0.001, true);
+        loop.graph.AddEdge({10, 30, {0.0, 3.0, 0.0}, Information(0.05, 0.01)});
+        return loop;
+    };
+    auto worst_position_error = [](const SquareLoop& loop) {
+        double worst = 0.0;
+        for (const auto& [id, p] : loop.graph.vertices()) {
+            const auto& t = loop.truth[static_cast<std::size_t>(id)];
+            worst = std::max(worst, std::hypot(p.x_m - t.x_m, p.y_m - t.y_m));
+        }
+        return worst;
+    };
+    SquareLoop huber_loop = make();
+    SquareLoop cauchy_loop = make();
+
+    // When one is optimised under Huber and the other under Cauchy, both of width 1
+    est::PoseGraphOptions huber;
+    huber.robust_loss_width = 1.0;
+    est::PoseGraphOptions cauchy = huber;
+    cauchy.robust_loss = est::RobustLoss::kCauchy;
+    ASSERT_TRUE(huber_loop.graph.Optimize(huber).solved);
+    const est::PoseGraphSummary s = cauchy_loop.graph.Optimize(cauchy);
+    ASSERT_TRUE(s.solved) << s.message;
+
+    // Then Cauchy's falling influence leaves the loop closer to the truth than
+    // Huber's constant pull does
+    std::printf("worst position error: huber %.3f m, cauchy %.3f m\n",
+                worst_position_error(huber_loop), worst_position_error(cauchy_loop));
+    EXPECT_LT(worst_position_error(cauchy_loop), 0.05);
+    EXPECT_LT(worst_position_error(cauchy_loop), 0.5 * worst_position_error(huber_loop));
+    EXPECT_STREQ(est::ToString(est::RobustLoss::kCauchy), "cauchy");
 }
 
 TEST(PoseGraph, EmptyGraphAndAddVertexReplaces) {
