@@ -124,28 +124,63 @@ void Localizer::Localize(const cv::Mat& bgr, const cv::Mat& saliency,
     });
 
     // Non-maximum suppression: the strongest blob of a neighbourhood absorbs
-    // the weaker fragments around it.
+    // the weaker fragments around it. A label joins the first component (in
+    // creation order) whose box grown by nms_radius_px meets its box; the
+    // cell index only narrows the components tested.
     components_.clear();
+    nms_cols_ = (labels_.cols + kNmsCellPx - 1) / kNmsCellPx;
+    nms_rows_ = (labels_.rows + kNmsCellPx - 1) / kNmsCellPx;
+    nms_cells_.resize(static_cast<std::size_t>(nms_cols_ * nms_rows_));
+    for (auto& cell : nms_cells_) cell.clear();
+    auto cell_range = [&](const cv::Rect& r, int* c0, int* c1, int* r0, int* r1) {
+        *c0 = std::clamp(r.x / kNmsCellPx, 0, nms_cols_ - 1);
+        *c1 = std::clamp((r.x + r.width - 1) / kNmsCellPx, 0, nms_cols_ - 1);
+        *r0 = std::clamp(r.y / kNmsCellPx, 0, nms_rows_ - 1);
+        *r1 = std::clamp((r.y + r.height - 1) / kNmsCellPx, 0, nms_rows_ - 1);
+    };
+    // Registers component ci in the cells its grown box reaches and it is not
+    // yet listed in (boxes only grow: what it was listed in stays true).
+    auto index = [&](int ci) {
+        Component& comp = components_[static_cast<std::size_t>(ci)];
+        int c0, c1, r0, r1;
+        cell_range(Grow(comp.box, params_.nms_radius_px), &c0, &c1, &r0, &r1);
+        for (int r = r0; r <= r1; ++r) {
+            for (int c = c0; c <= c1; ++c) {
+                if (comp.cells.contains(cv::Point(c, r))) continue;
+                nms_cells_[static_cast<std::size_t>(r * nms_cols_ + c)].push_back(ci);
+            }
+        }
+        comp.cells = cv::Rect(c0, r0, c1 - c0 + 1, r1 - r0 + 1);
+    };
     for (int l : order) {
         const cv::Rect box = box_of(l);
         const int area = label_stats_[static_cast<std::size_t>(l)].area_px;
-        bool folded = false;
-        for (auto& c : components_) {
-            if ((Grow(c.box, params_.nms_radius_px) & box).area() > 0) {
-                c.box |= box;
-                c.area_px += area;
-                c.labels.push_back(l);
-                folded = true;
-                break;
+        int first = -1;
+        int c0, c1, r0, r1;
+        cell_range(box, &c0, &c1, &r0, &r1);
+        for (int r = r0; r <= r1; ++r) {
+            for (int c = c0; c <= c1; ++c) {
+                for (int ci : nms_cells_[static_cast<std::size_t>(r * nms_cols_ + c)]) {
+                    if (first >= 0 && ci >= first) continue;
+                    const Component& comp = components_[static_cast<std::size_t>(ci)];
+                    if ((Grow(comp.box, params_.nms_radius_px) & box).area() > 0) first = ci;
+                }
             }
         }
-        if (!folded) {
+        if (first >= 0) {
+            Component& c = components_[static_cast<std::size_t>(first)];
+            c.box |= box;
+            c.area_px += area;
+            c.labels.push_back(l);
+            index(first);
+        } else {
             Component c;
             c.box = box;
             c.area_px = area;
             c.peak = label_stats_[static_cast<std::size_t>(l)].peak;
             c.labels.push_back(l);
             components_.push_back(std::move(c));
+            index(static_cast<int>(components_.size()) - 1);
         }
     }
 

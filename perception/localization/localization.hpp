@@ -137,6 +137,7 @@ class Localizer {
         int area_px = 0;
         int peak = 0;
         std::vector<int> labels;  // connected-component labels folded into this one
+        cv::Rect cells;           // the NMS index cells it is listed in (cell units)
     };
 
     bool Refine(const cv::Mat& bgr, const Component& component, BlobCandidate* candidate);
@@ -153,6 +154,14 @@ class Localizer {
     };
     std::vector<LabelStats> label_stats_;  // by connected-component label
     std::vector<Component> components_;
+    // Non-maximum suppression's index: per cell of kNmsCellPx square, the
+    // components whose grown box reaches it, in creation order. A frame of
+    // grass texture holds thousands of labels; testing each against every
+    // component was a fifth of the whole cascade's time.
+    static constexpr int kNmsCellPx = 32;
+    int nms_cols_ = 0;
+    int nms_rows_ = 0;
+    std::vector<std::vector<int>> nms_cells_;
     // Refinement scratch (region-of-interest sized).
     cv::Mat channel_[3];
     cv::Mat filtered_;

@@ -126,6 +126,39 @@ TEST(Localization, GivenAnObjectSplitIntoFragmentsWhenLocalizedThenOneCandidateC
     EXPECT_GT(c[0].shape.eccentricity, 0.8);  // a tall bar
 }
 
+TEST(Localization, GivenAChainOfFragmentsAcrossTheImageWhenLocalizedThenTheyJoinThroughTheGrowingBox) {
+    // Four pieces of one bar, strongest first from the left, each 4 px from
+    // the one before: the third is 12 px from the first, beyond the 6 px
+    // radius, and joins only once the second has grown the box. The bar
+    // crosses columns 128 and 160 (the suppression index's cells are 32 px).
+    Scene s;
+    cv::rectangle(s.bgr, cv::Rect(120, 300, 56, 8), cv::Scalar(20, 140, 250), cv::FILLED);
+    const int values[] = {255, 250, 245, 240};
+    for (int k = 0; k < 4; ++k) {
+        cv::rectangle(s.saliency, cv::Rect(120 + 15 * k, 300, 11, 8), cv::Scalar(values[k]),
+                      cv::FILLED);
+    }
+    // And a field of one-pixel specks far off, too weak to count alone but
+    // each a label of its own for the suppression to sort.
+    for (int y = 20; y < 200; y += 3) {
+        for (int x = 300; x < 620; x += 3) s.saliency.at<std::uint8_t>(y, x) = 120;
+    }
+    LocalizationParams params;
+    params.nu = 0.4;
+    Localizer localizer(params);
+    std::vector<BlobCandidate> c;
+    localizer.Localize(s.bgr, s.saliency, &c);
+    ASSERT_GE(c.size(), 1u);
+    // The strongest candidate is the whole bar.
+    EXPECT_EQ(c[0].box.x_min, 120);
+    EXPECT_EQ(c[0].box.x_max, 175);
+    EXPECT_NEAR(c[0].centre_x_px, 147.5, 1.5);
+    for (std::size_t i = 1; i < c.size(); ++i) {
+        EXPECT_GE(c[i].centre_y_px, 15.0);
+        EXPECT_LE(c[i].centre_y_px, 205.0) << "candidate " << i << " is not in the speck field";
+    }
+}
+
 TEST(Localization, GivenAFlatOrMismatchedMapWhenLocalizedThenNoCandidates) {
     Scene s;
     Localizer localizer;
