@@ -26,7 +26,11 @@ std::string TrainDetectorHelp() {
            "  --config FILE              camera model (cameras.camera_0) the images were taken\n"
            "                             with (default: config/rover.yaml); the pitch of each\n"
            "                             image from DATASET_DIR/views.csv when it is there\n"
-           "  --set KEY=VALUE            override one configuration value (repeatable)\n";
+           "  --set KEY=VALUE            override one configuration value (repeatable)\n"
+           "  --shape-weight W           the classifier's shape features against its colour\n"
+           "                             histograms in the kernel (default 0.3)\n"
+           "  --background-weight W      the SVM cost of a background sample against a\n"
+           "                             sample class's (default 1)\n";
 }
 
 int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
@@ -37,12 +41,14 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
     std::filesystem::path dataset_dir, out_dir;
     std::vector<std::string> excluded;
     cv::Size size(640, 480);
+    perception::DetectorTrainingParams training;
     RoverConfig config;
     ConfigSchema schema;
     BindRoverConfig(&config, &schema);
     try {
         const Args args(argv, {},
-                        {"out", "exclude-environment", "width-px", "height-px", "config", "set"});
+                        {"out", "exclude-environment", "width-px", "height-px", "config", "set",
+                         "shape-weight", "background-weight"});
         if (args.positional().size() != 1) throw UsageError("give exactly one DATASET_DIR");
         dataset_dir = args.positional().front();
         if (!args.Value("out")) throw UsageError("no output folder given (-o DIR)");
@@ -50,6 +56,11 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
         excluded = args.Values("exclude-environment");
         size.width = static_cast<int>(args.Integer("width-px", 16, 8192).value_or(640));
         size.height = static_cast<int>(args.Integer("height-px", 16, 8192).value_or(480));
+        training.classifier.shape_weight =
+            args.Number("shape-weight", 0.0, 100.0).value_or(training.classifier.shape_weight);
+        training.classifier.background_weight =
+            args.Number("background-weight", 0.01, 100.0)
+                .value_or(training.classifier.background_weight);
         const std::string config_path = args.Value("config").value_or(FindRoverConfigFile());
         if (!config_path.empty()) schema.ApplyFile(config_path);
         schema.ApplyOverrides(args.Values("set"));
@@ -74,7 +85,7 @@ int TrainDetectorCommand(const std::vector<std::string>& argv_in) {
         std::fprintf(stderr, "forager train-detector: %s\n", error.c_str());
         return kExitFailure;
     }
-    perception::DetectorTrainer trainer;
+    perception::DetectorTrainer trainer(training);
     int unreadable = 0, used = 0;
     for (const auto& image : dataset->images) {
         if (std::find(excluded.begin(), excluded.end(), image.environment) != excluded.end()) {

@@ -191,6 +191,15 @@ TEST(CascadeBench, LeaveOneEnvironmentOutAndTimes) {
         std::printf("nu = %g (FORAGER_BENCH_CASCADE_NU)\n", cascade_params.localization.nu);
     }
     perception::ClassifierParams classifier_params;
+    if (const char* w = std::getenv("FORAGER_BENCH_SHAPE_WEIGHT")) {
+        classifier_params.shape_weight = std::atof(w);
+        std::printf("shape weight = %g (FORAGER_BENCH_SHAPE_WEIGHT)\n", classifier_params.shape_weight);
+    }
+    if (const char* w = std::getenv("FORAGER_BENCH_BACKGROUND_WEIGHT")) {
+        classifier_params.background_weight = std::atof(w);
+        std::printf("background weight = %g (FORAGER_BENCH_BACKGROUND_WEIGHT)\n",
+                    classifier_params.background_weight);
+    }
     perception::SaliencyComputer saliency(cascade_params.saliency_method);
     perception::Localizer localizer(cascade_params.localization);
     std::vector<ImageData> images;

@@ -106,6 +106,8 @@ TEST(DetectCli, GivenBadArgumentsThenUsageAndExitCode2) {
     EXPECT_EQ(RunForager("detect a.png -o /tmp/x --camera 7").exit_code, 2);
     EXPECT_EQ(RunForager("train-detector").exit_code, 2);
     EXPECT_EQ(RunForager("train-detector /tmp").exit_code, 2);  // no -o
+    EXPECT_EQ(RunForager("train-detector /tmp -o /tmp/x --shape-weight -1").exit_code, 2);
+    EXPECT_EQ(RunForager("train-detector /tmp -o /tmp/x --background-weight 0").exit_code, 2);
     EXPECT_EQ(RunForager("detect --help").exit_code, 0);
     const Result r = RunForager("train-detector /nonexistent -o /tmp/forager-x");
     EXPECT_EQ(r.exit_code, 1);
