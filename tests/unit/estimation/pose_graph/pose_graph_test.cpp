@@ -68,6 +68,23 @@ double LoopError(const SquareLoop& loop) {
     return std::hypot(end.x_m - want.x_m, end.y_m - want.y_m);
 }
 
+// A clean loop (tiny odometry noise, a correct closure) plus one wrong
+// closure claiming vertex 10 is 3 m beside vertex 30.
+SquareLoop LoopWithOneWrongClosure() {
+    SquareLoop loop = MakeSquareLoop(10, 0.002, 0.001, true);
+    loop.graph.AddEdge({10, 30, {0.0, 3.0, 0.0}, Information(0.05, 0.01)});
+    return loop;
+}
+
+double WorstPositionError(const SquareLoop& loop) {
+    double worst = 0.0;
+    for (const auto& [id, p] : loop.graph.vertices()) {
+        const auto& t = loop.truth[static_cast<std::size_t>(id)];
+        worst = std::max(worst, std::hypot(p.x_m - t.x_m, p.y_m - t.y_m));
+    }
+    return worst;
+}
+
 }  // namespace
 
 TEST(PoseGraph, LoopClosureRemovesOdometryDrift) {
@@ -186,21 +203,8 @@ TEST(PoseGraph, SelfLoopAndNonFiniteInputsAreRefused) {
 TEST(PoseGraph, RobustLossDownweightsOneWrongLoopClosure) {
     // Given a clean loop (tiny odometry noise, a correct closure) plus one wrong
     // closure claiming vertex 10 is 3 m beside vertex 30
-    auto make = [] {
-        SquareLoop loop = MakeSquareLoop(10, 0.002, 0.001, true);
-        loop.graph.AddEdge({10, 30, {0.0, 3.0, 0.0}, Information(0.05, 0.01)});
-        return loop;
-    };
-    auto worst_position_error = [](const SquareLoop& loop) {
-        double worst = 0.0;
-        for (const auto& [id, p] : loop.graph.vertices()) {
-            const auto& t = loop.truth[static_cast<std::size_t>(id)];
-            worst = std::max(worst, std::hypot(p.x_m - t.x_m, p.y_m - t.y_m));
-        }
-        return worst;
-    };
-    SquareLoop plain = make();
-    SquareLoop robust = make();
+    SquareLoop plain = LoopWithOneWrongClosure();
+    SquareLoop robust = LoopWithOneWrongClosure();
 
     // When one copy is optimised by least squares and the other under a Huber loss
     est::PoseGraphOptions huber;
@@ -211,27 +215,14 @@ TEST(PoseGraph, RobustLossDownweightsOneWrongLoopClosure) {
 
     // Then least squares bends the loop towards the wrong edge and the robust
     // solution stays much closer to the truth
-    EXPECT_GT(worst_position_error(plain), 0.3);
-    EXPECT_LT(worst_position_error(robust), 0.5 * worst_position_error(plain));
+    EXPECT_GT(WorstPositionError(plain), 0.3);
+    EXPECT_LT(WorstPositionError(robust), 0.5 * WorstPositionError(plain));
 }
 
 TEST(PoseGraph, CauchyLossRejectsAWrongLoopClosureMoreThanHuber) {
-    // Given the clean loop with the wrong closure of the test above
-    auto make = [] {
-        SquareLoop loop = MakeSquareLoop(10, 0.002, 0.001, true);
-        loop.graph.AddEdge({10, 30, {0.0, 3.0, 0.0}, Information(0.05, 0.01)});
-        return loop;
-    };
-    auto worst_position_error = [](const SquareLoop& loop) {
-        double worst = 0.0;
-        for (const auto& [id, p] : loop.graph.vertices()) {
-            const auto& t = loop.truth[static_cast<std::size_t>(id)];
-            worst = std::max(worst, std::hypot(p.x_m - t.x_m, p.y_m - t.y_m));
-        }
-        return worst;
-    };
-    SquareLoop huber_loop = make();
-    SquareLoop cauchy_loop = make();
+    // Given two copies of the loop with one wrong closure
+    SquareLoop huber_loop = LoopWithOneWrongClosure();
+    SquareLoop cauchy_loop = LoopWithOneWrongClosure();
 
     // When one is optimised under Huber and the other under Cauchy, both of width 1
     est::PoseGraphOptions huber;
@@ -245,9 +236,9 @@ TEST(PoseGraph, CauchyLossRejectsAWrongLoopClosureMoreThanHuber) {
     // Then Cauchy's falling influence leaves the loop closer to the truth than
     // Huber's constant pull does
     std::printf("worst position error: huber %.3f m, cauchy %.3f m\n",
-                worst_position_error(huber_loop), worst_position_error(cauchy_loop));
-    EXPECT_LT(worst_position_error(cauchy_loop), 0.05);
-    EXPECT_LT(worst_position_error(cauchy_loop), 0.5 * worst_position_error(huber_loop));
+                WorstPositionError(huber_loop), WorstPositionError(cauchy_loop));
+    EXPECT_LT(WorstPositionError(cauchy_loop), 0.05);
+    EXPECT_LT(WorstPositionError(cauchy_loop), 0.5 * WorstPositionError(huber_loop));
     EXPECT_STREQ(est::ToString(est::RobustLoss::kCauchy), "cauchy");
 }
 
