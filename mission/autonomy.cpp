@@ -230,10 +230,7 @@ hal::Status Autonomy::Open() {
     if (dir.is_relative() && !std::filesystem::exists(dir)) dir = DefaultModelsDir();
     const auto models = LoadDetectorModels(dir, &error);
     if (!models) return hal::Status::Error(error);
-    perception::CascadeParams params;
-    params.min_probability = 0.5 * config_.perception.min_probability;
-    params.use_presence = config_.perception.presence_detection;
-    params.max_ground_distance_m = 3.0 * config_.perception.max_range_m;
+    const perception::CascadeParams params = CascadeParamsFromConfig(config_.perception);
     for (std::size_t i = 0; i < camera_models_.size(); ++i) {
         cascades_.push_back(std::make_unique<perception::DetectionCascade>(
             params, models->classifier, models->presence));

@@ -106,6 +106,14 @@ drivers::camera::CameraModel CameraModelFromConfig(const CameraSection& c) {
     return drivers::camera::CameraModel(in, m);
 }
 
+perception::CascadeParams CascadeParamsFromConfig(const PerceptionSection& perception) {
+    perception::CascadeParams params;
+    params.min_probability = 0.5 * perception.min_probability;
+    params.use_presence = perception.presence_detection;
+    params.max_ground_distance_m = 3.0 * perception.max_range_m;
+    return params;
+}
+
 std::filesystem::path DefaultModelsDir() {
     for (const char* candidate :
          {"config/models", FORAGER_SOURCE_DIR "/config/models", "/etc/forager/models"}) {

@@ -26,6 +26,10 @@ namespace forager::mission {
 
 // The pinhole model of a configured camera (no distortion in the configuration).
 drivers::camera::CameraModel CameraModelFromConfig(const CameraSection& camera);
+// The rover's cascade settings from the configuration: candidates are kept
+// from half the approach probability (re-detections while approaching), rays
+// reach three times the trusted range, presence detection as configured.
+perception::CascadeParams CascadeParamsFromConfig(const PerceptionSection& perception);
 
 // config/models (checkout), <source>/config/models, /etc/forager/models: the first that exists.
 std::filesystem::path DefaultModelsDir();

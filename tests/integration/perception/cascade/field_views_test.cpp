@@ -2,14 +2,13 @@
 // field where the rover drove past a sample: frames rendered with the rover's
 // front camera at poses the rover was truly at (whole nsrrc mission, seed 1,
 // 1448.1-1448.7 s), the wood cube 3-4 m ahead on brown grass beside a
-// green patch's edge. Presence detection rejected every frame of that pass
-// (its saliency histogram is the green edge's); without it the cube is found. The mission starts an approach on three sightings, so
-// the cube must be found in at least three of the four frames.
+// green patch's edge. Presence detection rejected every frame of that pass;
+// without it the cube is found. The mission starts an approach on three
+// sightings, so the cube must be found in at least three of the four frames.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <memory>
 #include <vector>
 
@@ -55,12 +54,9 @@ TEST(CascadeOnTheField, GivenTheShippedSettingsWhenTheRoverPassesAWoodCubeOnBrow
     std::string error;
     const auto models = mission::LoadDetectorModels(mission::DefaultModelsDir(), &error);
     ASSERT_TRUE(models) << error;
-    // As mission/autonomy.cpp builds the rover's cascades.
-    perception::CascadeParams params;
-    params.min_probability = 0.5 * config.perception.min_probability;
-    params.max_ground_distance_m = 3.0 * config.perception.max_range_m;
-    params.use_presence = config.perception.presence_detection;
-    perception::DetectionCascade cascade(params, models->classifier, models->presence);
+    // As the rover builds its cascades (mission/autonomy.cpp).
+    perception::DetectionCascade cascade(mission::CascadeParamsFromConfig(config.perception),
+                                         models->classifier, models->presence);
 
     const mission::CameraSection& front = config.cameras[0];
     const drivers::camera::CameraModel camera = mission::CameraModelFromConfig(front);
