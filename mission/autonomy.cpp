@@ -66,6 +66,11 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.keyframes.loop_search_radius_m = config.slam.loop_search_radius_m;
     slam.keyframes.loop_search_min_correspondences = config.slam.loop_search_min_correspondences;
     slam.odometry_scale.enabled = config.slam.learn_odometry_scale;
+    slam.scan_odometry.enabled = config.slam.wheel_slip_check;
+    slam.scan_odometry.min_judged_motion_m = config.slam.slip_min_judged_motion_m;
+    slam.scan_odometry.reference_spacing_m = config.slam.slip_reference_spacing_m;
+    slam.scan_odometry.max_lidar_fraction = config.slam.slip_max_lidar_fraction;
+    slam.registration_start_offset_m = config.slam.registration_start_offset_m;
     return slam;
 }
 
@@ -152,6 +157,7 @@ Autonomy::Autonomy(const RoverConfig& config, const AutonomyOptions& options, Ro
     control::PathTrackerParams tp;
     tp.cruise_speed_m_s = config.mission.cruise_speed_mps;
     tp.max_speed_m_s = config.mission.max_speed_mps;
+    tp.max_lateral_accel_m_s2 = config.mission.max_lateral_accel_m_s2;
     adaptive_cruise_ = config.mission.adaptive_cruise;
     cruise_policy_.base_speed_m_s = config.mission.cruise_speed_mps;
     cruise_policy_.max_speed_m_s = config.mission.max_speed_mps;

@@ -203,6 +203,8 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
             result.verdict = RegistrationVerdict::kOutOfBounds;
         } else if (!result.scores.registration_good) {
             result.verdict = RegistrationVerdict::kUncertain;
+        } else if (!SecondStartAgrees(model, scene, registered)) {
+            result.verdict = RegistrationVerdict::kAmbiguous;
         } else {
             result.verdict = ConfirmCorrection(registered, prior_odom, step_m, step_rad);
         }
@@ -243,6 +245,18 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
     return result;
 }
 
+bool SpcSlam::SecondStartAgrees(const IcpModel& model, const std::vector<ScenePoint>& scene,
+                                const Pose2& registered) const {
+    const double offset_m = params_.registration_start_offset_m;
+    if (!(offset_m > 0.0)) return true;
+    const Pose2 start{registered.x_m + offset_m * std::cos(registered.theta_rad),
+                      registered.y_m + offset_m * std::sin(registered.theta_rad),
+                      registered.theta_rad};
+    const CcIcpResult second = icp_.Register(model, scene, start);
+    return second.valid &&
+           Se2Distance(second.transform, registered) <= params_.registration_max_start_disagreement_m;
+}
+
 RegistrationVerdict SpcSlam::ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
                                                double step_m, double step_rad) {
     const int needed = params_.confirm_revolutions;
@@ -280,6 +294,7 @@ const char* ToString(RegistrationVerdict verdict) {
         case RegistrationVerdict::kOutOfBounds: return "beyond the odometry bound";
         case RegistrationVerdict::kUncertain: return "uncertain (eq. 7)";
         case RegistrationVerdict::kAwaitingConfirmation: return "awaiting confirmation";
+        case RegistrationVerdict::kAmbiguous: return "ambiguous (a second start disagrees)";
         case RegistrationVerdict::kNotApplied: return "not applied";
     }
     return "?";
@@ -336,7 +351,15 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
     if (have_reference_) {
         const Pose2 wheels = Se2Between(reference_odom_, odom);  // motion since the reference
         const std::vector<ScenePoint> scene = ScanOdometryScene(points, p.max_icp_points);
-        const CcIcpResult icp = scan_icp_.Register(reference_scan_, scene, wheels);
+        CcIcpResult icp = scan_icp_.Register(reference_scan_, scene, wheels);
+        if (icp.valid && p.max_start_disagreement_m > 0.0) {
+            // From no motion too: a scene that does not pin the motion down converges near
+            // each start, and then neither says what the rover did.
+            const CcIcpResult still = scan_icp_.Register(reference_scan_, scene, Pose2{0.0, 0.0, wheels.theta_rad});
+            if (!still.valid || Se2Distance(still.transform, icp.transform) > p.max_start_disagreement_m) {
+                icp.valid = false;
+            }
+        }
         result->scan_odometry_correspondences = icp.correspondences;
         result->scan_odometry_wheels_m = std::hypot(wheels.x_m, wheels.y_m);
         result->scan_odometry_reference_stamp = reference_stamp_;
@@ -355,7 +378,10 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
                                     p.min_judged_motion_m;
             // Slip makes wheels claim motion that did not happen; a lidar that claims more
             // than the wheels is more likely a wrong registration than a rover pushed along.
-            const bool shorter = lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m;
+            const bool shorter =
+                lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m &&
+                (p.max_lidar_fraction >= 1.0 ||
+                 lidar_m <= p.max_lidar_fraction * result->scan_odometry_wheels_m);
             if (judged && shorter &&
                 disagreement_m > p.slip_tolerance_m +
                                      p.slip_tolerance_fraction * result->scan_odometry_wheels_m) {

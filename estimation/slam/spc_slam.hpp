@@ -119,10 +119,11 @@ struct KeyframeParams {
 // slip); the difference is kept as a correction of the odometry from then on.
 // Otherwise the wheels' motion stands: lidar odometry only replaces a wheel
 // motion that is wrong, so its own small errors do not add up while the
-// wheels are right. Measured on the whole simulated nsrrc mission: it fired on
-// 8 % of revolutions, most in ordinary driving where the wheels claimed about
-// 5 cm too much per reference, the lidar the nearer to the truth in 74 % of
-// them; ATE mean 0.21 m against 32 m without it.
+// wheels are right. Measured on the whole simulated nsrrc mission, before the
+// wheels' scale was learnt: it fired on 8 % of revolutions, most in ordinary
+// driving where the wheels claimed about 5 cm too much per reference, the lidar
+// the nearer to the truth in 74 % of them; ATE mean 0.21 m against 32 m
+// without it. With the scale learnt, see max_start_disagreement_m.
 //
 // Point-to-point ICP between scans taken close together is pulled towards no
 // motion where the firing azimuths, fixed in the rover frame, sample a surface
@@ -145,6 +146,21 @@ struct ScanOdometryParams {
     double reference_spacing_m = 0.6;
     double slip_tolerance_m = 0.03;
     double slip_tolerance_fraction = 0.1;
+    // Slip is declared only when the lidar saw at most this fraction of the wheels' motion
+    // (1: any shorter motion beyond the tolerances).
+    double max_lidar_fraction = 1.0;
+    // The scan is registered twice, from the wheels' motion and from none (the wheels'
+    // heading change kept); the check is made only when the two land within this of each
+    // other (0: from the wheels' motion alone). A large round obstacle (a shrub) seen from a
+    // moving rover shows a side that turns with the viewpoint, and with little else in reach
+    // the registration stays short of the motion: 40 m past a lone 1.1 m shrub at 1.9 m/s
+    // (simulated HDL-32E scans, honest wheels), 16 revolutions were taken for slip and the
+    // pose fell 2.8 m behind; from two starts the registrations disagreed there and no step
+    // was overruled. Once the wheels' scale is learnt (OdometryScaleParams), the slips this
+    // check finds while driving are mostly such: on the whole nsrrc mission with cameras
+    // (seed 1), of 940 revolutions taken for slip while the rover moved, the wheels were
+    // the nearer to the truth in 730; while it was held, the lidar in 47 of 48.
+    double max_start_disagreement_m = 0.05;
 };
 
 // Longitudinal slip of the wheels, learnt. On grass and sand the wheels turn a few per cent
@@ -234,6 +250,15 @@ struct SpcSlamParams {
     double confirm_floor_rad = 0.03;
     double confirm_tolerance_m = 0.15;
     double confirm_tolerance_rad = 0.01;
+    // Second start. A registration is taken only when CC-ICP from a second start,
+    // registration_start_offset_m ahead of the registered pose along the rover's heading,
+    // converges within registration_max_start_disagreement_m of it: a scene that pins the
+    // pose down draws both starts to one minimum, a scene that does not (a lone round shrub,
+    // a row of obstacles along the motion) leaves each start near where it began. Along the
+    // heading, because the forward motion is what few obstacles in reach constrain worst.
+    // 0: one start (CC-ICP once per revolution).
+    double registration_start_offset_m = 0.0;
+    double registration_max_start_disagreement_m = 0.1;
     // false: registrations are computed for nothing, the pose is the prior carried by the
     // first correction (identity) and keyframes come only from delta_max, chained by the
     // prior's motion, never closing a loop: wheel + IMU odometry alone (an ablation).
@@ -282,6 +307,7 @@ enum class RegistrationVerdict : std::uint8_t {
     kOutOfBounds,            // moved the prior beyond the odometry consistency bound
     kUncertain,              // eq. 7 failed
     kAwaitingConfirmation,   // a large correction held (SpcSlamParams::confirm_revolutions)
+    kAmbiguous,              // a second start converged elsewhere (registration_start_offset_m)
     kNotApplied,             // apply_registrations is off
 };
 const char* ToString(RegistrationVerdict verdict);
@@ -391,6 +417,10 @@ class SpcSlam {
     // The confirmation rule of SpcSlamParams::confirm_revolutions for a registration that
     // passed every other test: kAccepted, or kAwaitingConfirmation while a large correction
     // is held.
+    // SpcSlamParams::registration_start_offset_m: CC-ICP of `scene` from a second start
+    // lands within registration_max_start_disagreement_m of `registered` (true when off).
+    bool SecondStartAgrees(const IcpModel& model, const std::vector<ScenePoint>& scene,
+                           const Pose2& registered) const;
     RegistrationVerdict ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
                                           double step_m, double step_rad);
     const ScanGridModel& ModelOf(Keyframe& keyframe);

@@ -110,6 +110,8 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
                  "speed limit (m/s; the challenge allows 2)");
     s->AddDouble("mission.cruise_speed_mps", &c->mission.cruise_speed_mps, 0.1, 2.0,
                  "coverage driving speed (m/s)");
+    s->AddDouble("mission.max_lateral_accel_m_s2", &c->mission.max_lateral_accel_m_s2, 0.1, 5.0,
+                 "lateral acceleration a bend is driven at, at most (m/s^2)");
     s->AddBool("mission.adaptive_cruise", &c->mission.adaptive_cruise,
                "drive faster, up to mission.max_speed_mps, when the rest of the coverage path "
                "would not fit the time budget");
@@ -150,6 +152,18 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
               1, 100000, "a searched loop edge pairs at least this many points");
     s->AddBool("slam.learn_odometry_scale", &c->slam.learn_odometry_scale,
                "learn the wheels' slip from registrations and scale the odometry by it");
+    s->AddBool("slam.wheel_slip_check", &c->slam.wheel_slip_check,
+               "check the wheels' motion against scan-to-scan lidar odometry");
+    s->AddDouble("slam.slip_min_judged_motion_m", &c->slam.slip_min_judged_motion_m, 0.01, 20,
+                 "the slip check judges once either motion since its reference reaches this (m)");
+    s->AddDouble("slam.slip_reference_spacing_m", &c->slam.slip_reference_spacing_m, 0.05, 20,
+                 "the slip check's reference scan moves on after this much lidar motion (m)");
+    s->AddDouble("slam.slip_max_lidar_fraction", &c->slam.slip_max_lidar_fraction, 0.0, 1.0,
+                 "slip is declared only where the lidar saw at most this fraction of the "
+                 "wheels' motion");
+    s->AddDouble("slam.registration_start_offset_m", &c->slam.registration_start_offset_m, 0, 5,
+                 "a registration is taken only when CC-ICP from a second start this far ahead "
+                 "lands near it (m; 0: one start)");
 
     s->AddBool("perception.enabled", &c->perception.enabled, "run the detection cascade");
     s->AddString("perception.models_dir", &c->perception.models_dir, {},

@@ -82,6 +82,8 @@ struct MissionSection {
     double sim_duration_s = 7200.0;       // how long a sim run lasts when the mission does not end first
     double max_speed_mps = 2.0;
     double cruise_speed_mps = 1.0;
+    // Bends are driven no faster than sqrt(a / |curvature|) (PathTrackerParams).
+    double max_lateral_accel_m_s2 = 0.6;
     // Raise the cruise speed (up to max_speed_mps) when the rest of the
     // coverage path would not fit the time budget at cruise_speed_mps.
     bool adaptive_cruise = true;
@@ -116,6 +118,16 @@ struct SlamSection {
     int loop_search_min_correspondences = 50;  // ... on at least this many correspondences
     // The wheels' translation scale learnt from registrations (SpcSlamParams::odometry_scale).
     bool learn_odometry_scale = true;
+    // The wheel-slip check by scan-to-scan lidar odometry (SpcSlamParams::scan_odometry):
+    // judged once either motion since the reference scan reaches min_judged_motion_m, the
+    // reference moving on after reference_spacing_m of lidar motion.
+    bool wheel_slip_check = true;
+    double slip_min_judged_motion_m = 0.2;
+    double slip_reference_spacing_m = 0.6;
+    double slip_max_lidar_fraction = 1.0;  // slip only where the lidar saw at most this share
+    // A registration is taken only when CC-ICP from a second start this far ahead along the
+    // heading lands near it (0: one start); SpcSlamParams::registration_start_offset_m.
+    double registration_start_offset_m = 0.0;
 };
 
 // The detection cascade (the paper's section 3) and the camera footprint.

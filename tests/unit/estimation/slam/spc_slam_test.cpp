@@ -282,6 +282,57 @@ TEST(SpcSlamSim, SlipTakesTheLidarStepAndHonestWheelsAreKept) {
     EXPECT_LT(worst, 0.5);
 }
 
+// Open ground with one shrub and a low rock in reach, as on much of the challenge field: the
+// rover drives 40 m past them at 0.19 m per revolution (1.9 m/s) with honest wheels, and no
+// registration against the map is accepted.
+struct SparseRun {
+    std::uint64_t slip_revolutions = 0;
+    double worst_error_m = 0.0;
+};
+SparseRun DrivePastAShrub(const ScanOdometryParams& scan_odometry) {
+    hal::sim::WorldConfig c = testing::FlatWorldConfig("sparse", 80.0, 80.0);
+    c.seed = 5;
+    hal::sim::World world = hal::sim::GenerateWorld(c);
+    world.AddShrub(44.0, 44.0, 0.55, 1.1);
+    world.AddRock(30.0, 28.0, 0.55, 0.3);
+    world.Finalize();
+    const hal::sim::RayCaster caster(world);
+    std::mt19937 rng(3);
+    const std::vector<Pose2> truth = SamplePath({{20.0, 40.0}, {60.0, 40.0}}, 0.19);
+    SpcSlamParams params;
+    params.scan_odometry = scan_odometry;
+    params.scores.epsilon_o = -1.0;
+    SpcSlam slam(params);
+    SparseRun run;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        const SlamStepResult r =
+            slam.MapScan(SimulateScan(caster, truth[i], i, rng, HdlAzimuths()), truth[i]);
+        run.slip_revolutions += r.wheel_slip;
+        run.worst_error_m = std::max(run.worst_error_m, Se2Distance(r.pose, truth[i]));
+    }
+    return run;
+}
+
+TEST(SpcSlamSim, HonestWheelsPastALoneShrubAreNotTakenForSlip) {
+    // Given the drive above, with the scan-to-scan registration from the wheels' motion alone
+    ScanOdometryParams one_start;
+    one_start.max_start_disagreement_m = 0.0;
+    const SparseRun unchecked = DrivePastAShrub(one_start);
+    const SparseRun checked = DrivePastAShrub(ScanOdometryParams{});
+    std::printf("lone shrub: from one start %llu revolutions taken for slip, pose %.2f m behind; "
+                "from two %llu, %.3f m\n",
+                static_cast<unsigned long long>(unchecked.slip_revolutions),
+                unchecked.worst_error_m,
+                static_cast<unsigned long long>(checked.slip_revolutions), checked.worst_error_m);
+    // Then from one start the seen side of the shrub, turning with the viewpoint, holds the
+    // lidar's motion short and honest steps are taken for slip: the pose falls behind;
+    EXPECT_GE(unchecked.slip_revolutions, 5u);
+    EXPECT_GT(unchecked.worst_error_m, 1.0);
+    // registered from no motion as well, the two disagree there and the wheels stand.
+    EXPECT_EQ(checked.slip_revolutions, 0u);
+    EXPECT_LT(checked.worst_error_m, 0.05);
+}
+
 TEST(SpcSlamSim, PriorInTheMapFrameLeavesTheCorrectionToTheCaller) {
     // Given a straight drive whose prior is off by a growing offset, the caller
     // taking the registered pose as the next prior (an EKF the registrations correct)
