@@ -351,15 +351,7 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
     if (have_reference_) {
         const Pose2 wheels = Se2Between(reference_odom_, odom);  // motion since the reference
         const std::vector<ScenePoint> scene = ScanOdometryScene(points, p.max_icp_points);
-        CcIcpResult icp = scan_icp_.Register(reference_scan_, scene, wheels);
-        if (icp.valid && p.max_start_disagreement_m > 0.0) {
-            // From no motion too: a scene that does not pin the motion down converges near
-            // each start, and then neither says what the rover did.
-            const CcIcpResult still = scan_icp_.Register(reference_scan_, scene, Pose2{0.0, 0.0, wheels.theta_rad});
-            if (!still.valid || Se2Distance(still.transform, icp.transform) > p.max_start_disagreement_m) {
-                icp.valid = false;
-            }
-        }
+        const CcIcpResult icp = scan_icp_.Register(reference_scan_, scene, wheels);
         result->scan_odometry_correspondences = icp.correspondences;
         result->scan_odometry_wheels_m = std::hypot(wheels.x_m, wheels.y_m);
         result->scan_odometry_reference_stamp = reference_stamp_;
@@ -382,9 +374,14 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
                 lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m &&
                 (p.max_lidar_fraction >= 1.0 ||
                  lidar_m <= p.max_lidar_fraction * result->scan_odometry_wheels_m);
-            if (judged && shorter &&
-                disagreement_m > p.slip_tolerance_m +
-                                     p.slip_tolerance_fraction * result->scan_odometry_wheels_m) {
+            const bool slipped =
+                judged && shorter &&
+                disagreement_m >
+                    p.slip_tolerance_m + p.slip_tolerance_fraction * result->scan_odometry_wheels_m;
+            if (slipped && !StillStartAgrees(scene, wheels, lidar)) {
+                // Ambiguous: the wheels stand, and the next revolution starts afresh.
+                new_reference = true;
+            } else if (slipped) {
                 // The lidar's translation, the odometry's heading change (the gyro's).
                 const Pose2 corrected =
                     Se2Compose(reference_odom_, Pose2{lidar.x_m, lidar.y_m, wheels.theta_rad});
@@ -394,7 +391,7 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
                 reference_slipped_ = true;
                 ++wheel_slip_revolutions_;
             }
-            new_reference = lidar_m >= p.reference_spacing_m;
+            new_reference = new_reference || lidar_m >= p.reference_spacing_m;
         }
     }
     if (new_reference) {
@@ -405,6 +402,15 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
         reference_slipped_ = false;
     }
     return odom;
+}
+
+bool SpcSlam::StillStartAgrees(const std::vector<ScenePoint>& scene, const Pose2& wheels,
+                               const Pose2& lidar) const {
+    const double tolerance_m = params_.scan_odometry.max_start_disagreement_m;
+    if (!(tolerance_m > 0.0)) return true;
+    const CcIcpResult still =
+        scan_icp_.Register(reference_scan_, scene, Pose2{0.0, 0.0, wheels.theta_rad});
+    return still.valid && Se2Distance(still.transform, lidar) <= tolerance_m;
 }
 
 void SpcSlam::RecordTrajectory(const LabelledCloud& cloud, SlamStepResult& result) {

@@ -149,9 +149,10 @@ struct ScanOdometryParams {
     // Slip is declared only when the lidar saw at most this fraction of the wheels' motion
     // (1: any shorter motion beyond the tolerances).
     double max_lidar_fraction = 1.0;
-    // The scan is registered twice, from the wheels' motion and from none (the wheels'
-    // heading change kept); the check is made only when the two land within this of each
-    // other (0: from the wheels' motion alone). A large round obstacle (a shrub) seen from a
+    // A revolution about to be taken for slip is registered again from no motion (the
+    // wheels' heading change kept), and taken only when the two registrations land within
+    // this of each other; otherwise the wheels stand and the reference moves on to this
+    // scan (0: from the wheels' motion alone). A large round obstacle (a shrub) seen from a
     // moving rover shows a side that turns with the viewpoint, and with little else in reach
     // the registration stays short of the motion: 40 m past a lone 1.1 m shrub at 1.9 m/s
     // (simulated HDL-32E scans, honest wheels), 16 revolutions were taken for slip and the
@@ -417,6 +418,11 @@ class SpcSlam {
     // The confirmation rule of SpcSlamParams::confirm_revolutions for a registration that
     // passed every other test: kAccepted, or kAwaitingConfirmation while a large correction
     // is held.
+    // ScanOdometryParams::max_start_disagreement_m: the scan-to-scan registration of `scene`
+    // from no motion lands within it of `lidar`, the one from the wheels' motion (true when
+    // off). Made only for a revolution about to be taken for slip.
+    bool StillStartAgrees(const std::vector<ScenePoint>& scene, const Pose2& wheels,
+                          const Pose2& lidar) const;
     // SpcSlamParams::registration_start_offset_m: CC-ICP of `scene` from a second start
     // lands within registration_max_start_disagreement_m of `registered` (true when off).
     bool SecondStartAgrees(const IcpModel& model, const std::vector<ScenePoint>& scene,
