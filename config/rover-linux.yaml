@@ -125,8 +125,6 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   wheel_slip_check: true       # the wheels' motion checked by scan-to-scan lidar odometry
   slip_min_judged_motion_m: 0.2  # ... judged once either motion reaches this
   slip_reference_spacing_m: 0.6  # ... against a reference scan renewed after this lidar motion
-  slip_max_lidar_fraction: 1.0   # ... slip only where the lidar saw at most this share of the wheels'
-  registration_start_offset_m: 0.0  # a registration must also be reached from a start this far ahead (0: off)
 
 perception:                    # detection cascade, the paper's section 3
   enabled: true

@@ -87,7 +87,9 @@ mission:
   sim_duration_s: 7200.0       # a sim run ends after this much simulated time at the latest
   max_speed_mps: 2.0           # the challenge's limit
   cruise_speed_mps: 1.0        # the paper's driving speed
-  max_lateral_accel_m_s2: 0.6  # bends are driven no faster than sqrt(this / curvature)
+  # Bends are driven no faster than sqrt(this / curvature). 1.2 on the whole nsrrc mission
+  # (no cameras, seed 1): 3.4 % more path, 1.4 points less coverage (README, Status).
+  max_lateral_accel_m_s2: 0.6
   adaptive_cruise: true        # faster (up to max_speed_mps) when the coverage path would not fit the budget
   expected_samples: 10         # go home once this many are collected
   confirm_sightings: 3         # sightings of one place (any camera, any frame) before an approach
@@ -121,11 +123,13 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   loop_search_radius_m: 0.0
   loop_search_min_correspondences: 50
   learn_odometry_scale: true   # the wheels' slip learnt from registrations, taken out
-  wheel_slip_check: true       # the wheels' motion checked by scan-to-scan lidar odometry
-  slip_min_judged_motion_m: 0.2  # ... judged once either motion reaches this
-  slip_reference_spacing_m: 0.6  # ... against a reference scan renewed after this lidar motion
-  slip_max_lidar_fraction: 1.0   # ... slip only where the lidar saw at most this share of the wheels'
-  registration_start_offset_m: 0.0  # a registration must also be reached from a start this far ahead (0: off)
+  # The wheels' motion checked by scan-to-scan lidar odometry, judged once either motion
+  # reaches slip_min_judged_motion_m, against a reference scan renewed after
+  # slip_reference_spacing_m of lidar motion. The whole nsrrc mission (no cameras, seed 1):
+  # without the check home 38.2 m off, with 1.0 / 1.5 m 12.0 m, with these 0.51 m (README).
+  wheel_slip_check: true
+  slip_min_judged_motion_m: 0.2
+  slip_reference_spacing_m: 0.6
 
 perception:                    # detection cascade, the paper's section 3
   enabled: true

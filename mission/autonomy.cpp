@@ -69,8 +69,6 @@ estimation::slam::SpcSlamParams SlamParams(const RoverConfig& config) {
     slam.scan_odometry.enabled = config.slam.wheel_slip_check;
     slam.scan_odometry.min_judged_motion_m = config.slam.slip_min_judged_motion_m;
     slam.scan_odometry.reference_spacing_m = config.slam.slip_reference_spacing_m;
-    slam.scan_odometry.max_lidar_fraction = config.slam.slip_max_lidar_fraction;
-    slam.registration_start_offset_m = config.slam.registration_start_offset_m;
     return slam;
 }
 

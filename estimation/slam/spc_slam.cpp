@@ -203,8 +203,6 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
             result.verdict = RegistrationVerdict::kOutOfBounds;
         } else if (!result.scores.registration_good) {
             result.verdict = RegistrationVerdict::kUncertain;
-        } else if (!SecondStartAgrees(model, scene, registered)) {
-            result.verdict = RegistrationVerdict::kAmbiguous;
         } else {
             result.verdict = ConfirmCorrection(registered, prior_odom, step_m, step_rad);
         }
@@ -245,18 +243,6 @@ SlamStepResult SpcSlam::MapScan(const LabelledCloud& cloud, const Pose2& raw_odo
     return result;
 }
 
-bool SpcSlam::SecondStartAgrees(const IcpModel& model, const std::vector<ScenePoint>& scene,
-                                const Pose2& registered) const {
-    const double offset_m = params_.registration_start_offset_m;
-    if (!(offset_m > 0.0)) return true;
-    const Pose2 start{registered.x_m + offset_m * std::cos(registered.theta_rad),
-                      registered.y_m + offset_m * std::sin(registered.theta_rad),
-                      registered.theta_rad};
-    const CcIcpResult second = icp_.Register(model, scene, start);
-    return second.valid &&
-           Se2Distance(second.transform, registered) <= params_.registration_max_start_disagreement_m;
-}
-
 RegistrationVerdict SpcSlam::ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
                                                double step_m, double step_rad) {
     const int needed = params_.confirm_revolutions;
@@ -294,7 +280,6 @@ const char* ToString(RegistrationVerdict verdict) {
         case RegistrationVerdict::kOutOfBounds: return "beyond the odometry bound";
         case RegistrationVerdict::kUncertain: return "uncertain (eq. 7)";
         case RegistrationVerdict::kAwaitingConfirmation: return "awaiting confirmation";
-        case RegistrationVerdict::kAmbiguous: return "ambiguous (a second start disagrees)";
         case RegistrationVerdict::kNotApplied: return "not applied";
     }
     return "?";
@@ -370,10 +355,7 @@ Pose2 SpcSlam::CheckWheelSlip(const LabelledCloud& cloud, const Pose2& raw_odom,
                                     p.min_judged_motion_m;
             // Slip makes wheels claim motion that did not happen; a lidar that claims more
             // than the wheels is more likely a wrong registration than a rover pushed along.
-            const bool shorter =
-                lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m &&
-                (p.max_lidar_fraction >= 1.0 ||
-                 lidar_m <= p.max_lidar_fraction * result->scan_odometry_wheels_m);
+            const bool shorter = lidar_m <= result->scan_odometry_wheels_m + p.slip_tolerance_m;
             const bool slipped =
                 judged && shorter &&
                 disagreement_m >

@@ -146,9 +146,6 @@ struct ScanOdometryParams {
     double reference_spacing_m = 0.6;
     double slip_tolerance_m = 0.03;
     double slip_tolerance_fraction = 0.1;
-    // Slip is declared only when the lidar saw at most this fraction of the wheels' motion
-    // (1: any shorter motion beyond the tolerances).
-    double max_lidar_fraction = 1.0;
     // A revolution about to be taken for slip is registered again from no motion (the
     // wheels' heading change kept), and taken only when the two registrations land within
     // this of each other; otherwise the wheels stand and the reference moves on to this
@@ -251,15 +248,6 @@ struct SpcSlamParams {
     double confirm_floor_rad = 0.03;
     double confirm_tolerance_m = 0.15;
     double confirm_tolerance_rad = 0.01;
-    // Second start. A registration is taken only when CC-ICP from a second start,
-    // registration_start_offset_m ahead of the registered pose along the rover's heading,
-    // converges within registration_max_start_disagreement_m of it: a scene that pins the
-    // pose down draws both starts to one minimum, a scene that does not (a lone round shrub,
-    // a row of obstacles along the motion) leaves each start near where it began. Along the
-    // heading, because the forward motion is what few obstacles in reach constrain worst.
-    // 0: one start (CC-ICP once per revolution).
-    double registration_start_offset_m = 0.0;
-    double registration_max_start_disagreement_m = 0.1;
     // false: registrations are computed for nothing, the pose is the prior carried by the
     // first correction (identity) and keyframes come only from delta_max, chained by the
     // prior's motion, never closing a loop: wheel + IMU odometry alone (an ablation).
@@ -308,7 +296,6 @@ enum class RegistrationVerdict : std::uint8_t {
     kOutOfBounds,            // moved the prior beyond the odometry consistency bound
     kUncertain,              // eq. 7 failed
     kAwaitingConfirmation,   // a large correction held (SpcSlamParams::confirm_revolutions)
-    kAmbiguous,              // a second start converged elsewhere (registration_start_offset_m)
     kNotApplied,             // apply_registrations is off
 };
 const char* ToString(RegistrationVerdict verdict);
@@ -423,10 +410,6 @@ class SpcSlam {
     // off). Made only for a revolution about to be taken for slip.
     bool StillStartAgrees(const std::vector<ScenePoint>& scene, const Pose2& wheels,
                           const Pose2& lidar) const;
-    // SpcSlamParams::registration_start_offset_m: CC-ICP of `scene` from a second start
-    // lands within registration_max_start_disagreement_m of `registered` (true when off).
-    bool SecondStartAgrees(const IcpModel& model, const std::vector<ScenePoint>& scene,
-                           const Pose2& registered) const;
     RegistrationVerdict ConfirmCorrection(const Pose2& registered, const Pose2& prior_odom,
                                           double step_m, double step_rad);
     const ScanGridModel& ModelOf(Keyframe& keyframe);

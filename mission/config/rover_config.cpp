@@ -158,12 +158,6 @@ void BindRoverConfig(RoverConfig* c, ConfigSchema* s) {
                  "the slip check judges once either motion since its reference reaches this (m)");
     s->AddDouble("slam.slip_reference_spacing_m", &c->slam.slip_reference_spacing_m, 0.05, 20,
                  "the slip check's reference scan moves on after this much lidar motion (m)");
-    s->AddDouble("slam.slip_max_lidar_fraction", &c->slam.slip_max_lidar_fraction, 0.0, 1.0,
-                 "slip is declared only where the lidar saw at most this fraction of the "
-                 "wheels' motion");
-    s->AddDouble("slam.registration_start_offset_m", &c->slam.registration_start_offset_m, 0, 5,
-                 "a registration is taken only when CC-ICP from a second start this far ahead "
-                 "lands near it (m; 0: one start)");
 
     s->AddBool("perception.enabled", &c->perception.enabled, "run the detection cascade");
     s->AddString("perception.models_dir", &c->perception.models_dir, {},

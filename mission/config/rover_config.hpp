@@ -124,10 +124,6 @@ struct SlamSection {
     bool wheel_slip_check = true;
     double slip_min_judged_motion_m = 0.2;
     double slip_reference_spacing_m = 0.6;
-    double slip_max_lidar_fraction = 1.0;  // slip only where the lidar saw at most this share
-    // A registration is taken only when CC-ICP from a second start this far ahead along the
-    // heading lands near it (0: one start); SpcSlamParams::registration_start_offset_m.
-    double registration_start_offset_m = 0.0;
 };
 
 // The detection cascade (the paper's section 3) and the camera footprint.
