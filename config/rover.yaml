@@ -126,7 +126,8 @@ slam:                          # SPC-SLAM, the paper's section 2.8 values
   # The wheels' motion checked by scan-to-scan lidar odometry, judged once either motion
   # reaches slip_min_judged_motion_m, against a reference scan renewed after
   # slip_reference_spacing_m of lidar motion. The whole nsrrc mission (no cameras, seed 1):
-  # without the check home 38.2 m off, with 1.0 / 1.5 m 12.0 m, with these 0.51 m (README).
+  # without the check home 38.2 m off, with 1.0 / 1.5 m 12.0 m, with these 0.51 m (one start;
+  # 5.25 m with ScanOdometryParams::max_start_disagreement_m, ATE mean 1.14 against 1.51 m).
   wheel_slip_check: true
   slip_min_judged_motion_m: 0.2
   slip_reference_spacing_m: 0.6
