@@ -14,6 +14,13 @@
 
 namespace forager::mission {
 
+Backend::~Backend() {
+    if (!sim) return;
+    for (auto& camera : sim->hal.cameras) {
+        if (camera) camera->Stop();
+    }
+}
+
 std::unique_ptr<Backend> MakeLinuxBackend(const RoverConfig& config,
                                           const LinuxBackendOptions& options) {
     auto backend = std::make_unique<Backend>();

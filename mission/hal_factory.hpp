@@ -15,6 +15,12 @@ namespace forager::mission {
 // One backend's devices. For sim, `sim` also holds the world's end of every
 // device; it outlives the Hal inside it (SimHal's member order).
 struct Backend {
+    Backend() = default;
+    // Stops the simulated cameras first: a frame they render ahead reads the world.
+    ~Backend();
+    Backend(const Backend&) = delete;
+    Backend& operator=(const Backend&) = delete;
+
     std::unique_ptr<hal::Hal> linux_hal;
     std::unique_ptr<hal::SimHal> sim;
     std::unique_ptr<hal::sim::SimWorld> world;  // destroyed first: it listens to sim's clock

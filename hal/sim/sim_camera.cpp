@@ -2,16 +2,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#include <utility>
 
 #include "hal/sim/sim_work.hpp"
 
 namespace forager::hal {
 
 void SimCameraSources::Register(const std::string& name, SimFrameSource source) {
-    sources_[name] = std::move(source);
+    SimCameraSource& entry = sources_[name];
+    entry = SimCameraSource{};
+    entry.render = std::move(source);
 }
 
-const SimFrameSource* SimCameraSources::Find(const std::string& name) const {
+void SimCameraSources::Register(const std::string& name, SimPipelinedSource source) {
+    SimCameraSource& entry = sources_[name];
+    entry = SimCameraSource{};
+    entry.pipelined = std::move(source);
+}
+
+const SimCameraSource* SimCameraSources::Find(const std::string& name) const {
     auto it = sources_.find(name);
     return it == sources_.end() ? nullptr : &it->second;
 }
@@ -23,12 +35,92 @@ std::vector<std::string> SimCameraSources::Names() const {
     return names;
 }
 
+// One thread that runs one rendering at a time for its camera.
+class SimCamera::Worker {
+public:
+    Worker() : thread_([this] { Loop(); }) {}
+    ~Worker() {
+        Wait();
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            stopping_ = true;
+        }
+        wake_.notify_one();
+        thread_.join();
+    }
+    Worker(const Worker&) = delete;
+    Worker& operator=(const Worker&) = delete;
+
+    // Starts `job`; the previous one must have been waited for.
+    void Run(std::function<void()> job) {
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            job_ = std::move(job);
+            busy_ = true;
+        }
+        wake_.notify_one();
+    }
+    // Returns when the last job started has finished; what it wrote is then visible.
+    void Wait() {
+        std::unique_lock<std::mutex> lock(mutex_);
+        finished_.wait(lock, [this] { return !busy_; });
+    }
+
+private:
+    void Loop() {
+        std::unique_lock<std::mutex> lock(mutex_);
+        for (;;) {
+            wake_.wait(lock, [this] { return stopping_ || static_cast<bool>(job_); });
+            if (!job_) return;
+            std::function<void()> job = std::move(job_);
+            job_ = nullptr;
+            lock.unlock();
+            job();
+            lock.lock();
+            busy_ = false;
+            finished_.notify_all();
+        }
+    }
+
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    std::condition_variable finished_;
+    std::function<void()> job_;
+    bool busy_ = false;
+    bool stopping_ = false;
+    std::thread thread_;  // last: it starts once the rest is built
+};
+
+SimCamera::SimCamera(const SimCameraSources* sources, const Clock* clock)
+    : sources_(sources), clock_(clock) {}
+
+SimCamera::~SimCamera() {
+    worker_.reset();  // finishes its rendering before ahead_ goes
+}
+
+void SimCamera::DiscardAhead() {
+    if (!ahead_pending_) return;
+    worker_->Wait();
+    ahead_pending_ = false;
+    ++ahead_discarded_;
+}
+
+void SimCamera::Stop() {
+    DiscardAhead();
+    streaming_ = false;
+}
+
 Status SimCamera::Configure(const CameraConfig& config) {
     if (streaming_)
         return Status::Error("sim camera " + config_.device + ": Stop before Configure");
-    const SimFrameSource* source = sources_->Find(config.device);
+    const SimCameraSource* source = sources_->Find(config.device);
     if (source == nullptr) {
         return Status::Error("no sim camera named '" + config.device + "'");
+    }
+    if (source->is_pipelined() &&
+        (!source->pipelined.prepare || !source->pipelined.state_version)) {
+        return Status::Error("sim camera " + config.device +
+                             ": a pipelined source needs prepare and state_version");
     }
     if (config.width <= 0 || config.height <= 0) {
         return Status::Error("sim camera " + config.device + ": width and height must be > 0");
@@ -54,6 +146,7 @@ Status SimCamera::Configure(const CameraConfig& config) {
 Status SimCamera::Start() {
     if (!configured_) return Status::Error("sim camera: Start before a successful Configure");
     if (streaming_) return Status::Ok();
+    DiscardAhead();
     streaming_ = true;
     start_ = clock_->Now();
     next_frame_ = 0;
@@ -84,17 +177,7 @@ const SimCamera::Setting& SimCamera::SettingAt(MonotonicTime t) const {
     return settings_[settings_head_];
 }
 
-IoStatus SimCamera::Grab(CameraFrame* frame, Duration /*timeout*/) {
-    if (!streaming_) return IoStatus::kClosed;
-    const std::int64_t newest = LatestStarted(clock_->Now()) - 1;
-    if (newest < 0 || static_cast<std::uint64_t>(newest) < next_frame_) {
-        ++counters_.timeouts;
-        return IoStatus::kTimeout;
-    }
-    const auto k = static_cast<std::uint64_t>(newest);
-    counters_.dropped += k - next_frame_;
-    next_frame_ = k + 1;
-
+void SimCamera::Stamp(std::uint64_t k, CameraFrame* frame) const {
     const Setting& setting = SettingAt(FrameTime(k));
     frame->width = config_.width;
     frame->height = config_.height;
@@ -106,11 +189,53 @@ IoStatus SimCamera::Grab(CameraFrame* frame, Duration /*timeout*/) {
     frame->sequence = k;
     frame->exposure_s = setting.exposure_s;
     frame->gain_db = setting.gain_db;
-    {
-        ScopedSimWork rendering;  // the camera's work, not the grabbing task's
-        (*source_)(frame);
+}
+
+IoStatus SimCamera::Grab(CameraFrame* frame, Duration /*timeout*/) {
+    if (!streaming_) return IoStatus::kClosed;
+    const std::int64_t newest = LatestStarted(clock_->Now()) - 1;
+    if (newest < 0 || static_cast<std::uint64_t>(newest) < next_frame_) {
+        ++counters_.timeouts;
+        return IoStatus::kTimeout;
     }
+    const auto k = static_cast<std::uint64_t>(newest);
+    counters_.dropped += k - next_frame_;
+    next_frame_ = k + 1;
+    Stamp(k, frame);
     ++counters_.frames;
+
+    const ScopedSimWork rendering;  // the camera's work, not the grabbing task's
+    if (!source_->is_pipelined()) {
+        source_->render(frame);
+        return IoStatus::kOk;
+    }
+    const SimPipelinedSource& source = source_->pipelined;
+    bool taken = false;
+    if (ahead_pending_) {
+        worker_->Wait();
+        ahead_pending_ = false;
+        // Rendered as this frame is now stamped and under the world state of
+        // now: the bytes a rendering here would give.
+        if (ahead_.sequence == k && ahead_.exposure_s == frame->exposure_s &&
+            ahead_.gain_db == frame->gain_db && ahead_version_ == source.state_version()) {
+            // A copy, not a swap: the caller's buffer stays where it is.
+            std::copy(ahead_.pixels.begin(), ahead_.pixels.end(), frame->pixels.begin());
+            taken = true;
+            ++rendered_ahead_;
+        } else {
+            ++ahead_discarded_;
+        }
+    }
+    if (!taken) source.prepare(*frame)(frame);
+    if (source.deliver) source.deliver(*frame);
+
+    // Frame k became available when frame k+1's exposure began, so what
+    // frame k+1 shows is already known.
+    Stamp(k + 1, &ahead_);
+    SimFrameRendering next = source.prepare(ahead_);
+    if (!worker_) worker_ = std::make_unique<Worker>();
+    ahead_pending_ = true;
+    worker_->Run([this, next = std::move(next)] { ahead_version_ = next(&ahead_); });
     return IoStatus::kOk;
 }
 

@@ -140,9 +140,15 @@ CameraScene::~CameraScene() = default;
 const World& CameraScene::world() const { return *data_->world; }
 
 void CameraScene::SetObjectHidden(std::uint32_t object, bool hidden) {
+    const std::unique_lock<std::shared_mutex> lock(mutex_);
+    bool changed = false;
     for (camera_internal::RenderPrimitive& p : data_->primitives) {
-        if (p.object == object) p.hidden = hidden;
+        if (p.object == object && p.hidden != hidden) {
+            p.hidden = hidden;
+            changed = true;
+        }
     }
+    if (changed) version_.fetch_add(1, std::memory_order_acq_rel);
 }
 
 // --------------------------------------------------------------- renderer
@@ -198,6 +204,8 @@ bool CameraRenderer::RenderFromCamera(const Eigen::Isometry3d& world_from_camera
     }
     if (frame->format == PixelFormat::kYuv422 && frame->width % 2 != 0) return false;
     if (!world_from_camera.matrix().allFinite()) return false;
+    const auto scene_lock = scene_->LockForRendering();
+    rendered_scene_version_ = scene_->version();
     if (frame->width != width_ || frame->height != height_) {
         width_ = frame->width;
         height_ = frame->height;

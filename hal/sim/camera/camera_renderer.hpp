@@ -27,14 +27,17 @@
 // buffer, noise-free; only visible pixels count, so a fully occluded sample is
 // not listed.
 //
-// Threads: a CameraScene is immutable and may be shared by renderers on any
-// threads; one CameraRenderer is used by one thread at a time (it owns its
-// frame buffers). Render allocates nothing after the first call for a given
+// Threads: a CameraScene may be shared by renderers on any threads; its one
+// change, SetObjectHidden, waits for renderings in progress and bumps the
+// scene's version. One CameraRenderer is used by one thread at a time (it owns
+// its frame buffers). Render allocates nothing after the first call for a given
 // frame size. The World must outlive the scene.
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <atomic>
 #include <memory>
+#include <shared_mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -110,11 +113,20 @@ class CameraScene {
     const World& world() const;
     const camera_internal::SceneData& data() const { return *data_; }
     // Takes an object out of (or back into) every view and shadow: a sample
-    // the collector picked up. Not while a renderer of this scene runs.
+    // the collector picked up. Waits for renderings in progress on other
+    // threads; the renderings after it see the change.
     void SetObjectHidden(std::uint32_t object, bool hidden);
+    // Counts the changes (SetObjectHidden calls that changed something).
+    std::uint64_t version() const { return version_.load(std::memory_order_acquire); }
+    // Held by a rendering for its whole length.
+    std::shared_lock<std::shared_mutex> LockForRendering() const {
+        return std::shared_lock<std::shared_mutex>(mutex_);
+    }
 
   private:
     std::unique_ptr<camera_internal::SceneData> data_;
+    mutable std::shared_mutex mutex_;
+    std::atomic<std::uint64_t> version_{0};
 };
 
 class CameraRenderer {
@@ -150,6 +162,8 @@ class CameraRenderer {
     // Distance along each pixel's ray to the nearest surface of the last
     // frame (infinity for sky), row-major.
     const std::vector<float>& depth() const { return depth_; }
+    // The scene's version() the last frame was rendered under.
+    std::uint64_t rendered_scene_version() const { return rendered_scene_version_; }
 
   private:
     void RenderObjects(const Eigen::Matrix3f& r_world_optical, const Eigen::Vector3f& origin);
@@ -161,6 +175,7 @@ class CameraRenderer {
     SimCameraSpec spec_;
     CameraRenderOptions options_;
     std::uint64_t camera_stream_ = 0;    // noise stream from the device name
+    std::uint64_t rendered_scene_version_ = 0;
     int width_ = 0;
     int height_ = 0;
     std::vector<float> rays_;            // unit optical-frame ray per pixel, xyz

@@ -36,11 +36,23 @@ Status RegisterWorldCameras(const World& world, const std::vector<SimCameraSpec>
         auto renderer = std::make_shared<CameraRenderer>(scene, c, options.render);
         auto truth = std::make_shared<FrameTruth>();
         const std::string device = c.device;
-        sources->Register(device, [renderer, truth, shared_pose, sink, device](CameraFrame* frame) {
-            const bool want_truth = static_cast<bool>(*sink);
-            renderer->Render((*shared_pose)(frame->time), frame, want_truth ? truth.get() : nullptr);
-            if (want_truth) (*sink)(device, *frame, *truth);
-        });
+        hal::SimPipelinedSource source;
+        // The pose is read on the grabbing thread; the world is not thread-safe.
+        source.prepare = [renderer, truth, shared_pose, sink](const CameraFrame& stamped) {
+            const Eigen::Isometry3d world_from_base = (*shared_pose)(stamped.time);
+            FrameTruth* truth_out = *sink ? truth.get() : nullptr;
+            return SimFrameRendering([renderer, truth_out, world_from_base](CameraFrame* frame) {
+                renderer->Render(world_from_base, frame, truth_out);
+                return renderer->rendered_scene_version();
+            });
+        };
+        if (*sink) {
+            source.deliver = [truth, sink, device](const CameraFrame& frame) {
+                (*sink)(device, frame, *truth);
+            };
+        }
+        source.state_version = [scene] { return scene->version(); };
+        sources->Register(device, std::move(source));
     }
     return Status::Ok();
 }

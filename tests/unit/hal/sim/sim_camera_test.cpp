@@ -1,11 +1,15 @@
 // SimCamera: frame rate on virtual time, drops when the grabber is late,
-// sequence numbers, exposure/gain on the frame, rendering by the world.
+// sequence numbers, exposure/gain on the frame, rendering by the world, and
+// rendering ahead on the camera's worker thread for a pipelined source.
 #include "hal/sim/sim_camera.hpp"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <thread>
 #include <vector>
 
 #include "hal/sim/virtual_clock.hpp"
@@ -203,6 +207,173 @@ TEST_F(SimCameraTest, TheSameGrabPatternGivesTheSameFrames) {
         return trace;
     };
     EXPECT_EQ(run(), run());
+}
+
+// A frame's bytes from its stamp and a world state, as a world renderer
+// makes them: a pure function.
+void Paint(CameraFrame* frame, std::uint64_t state) {
+    const auto t = static_cast<std::uint64_t>(frame->time.time_since_epoch().count());
+    const auto exposure_us = static_cast<std::uint64_t>(frame->exposure_s * 1e6);
+    const auto gain = static_cast<std::uint64_t>(frame->gain_db);
+    for (std::size_t i = 0; i < frame->pixels.size(); ++i) {
+        frame->pixels[i] = static_cast<std::uint8_t>((t >> 20) + 7 * exposure_us + 31 * gain +
+                                                     101 * state + i);
+    }
+}
+
+// A grab pattern with late grabs, exposure changes on frame boundaries and
+// world changes between grabs; the trace of every frame returned.
+std::vector<std::int64_t> GrabPattern(SimCameraSources* sources, VirtualClock* clock,
+                                      std::atomic<std::uint64_t>* state, SimCamera* camera) {
+    (void)sources;
+    camera->Configure(Front());
+    camera->Start();
+    CameraFrame frame;
+    std::vector<std::int64_t> trace;
+    auto grab = [&] {
+        if (camera->Grab(&frame, milliseconds(0)) != IoStatus::kOk) return;
+        trace.push_back(static_cast<std::int64_t>(frame.sequence));
+        trace.push_back(frame.time.time_since_epoch().count());
+        trace.push_back(static_cast<std::int64_t>(frame.exposure_s * 1e6));
+        trace.insert(trace.end(), frame.pixels.begin(), frame.pixels.end());
+    };
+    for (int step = 0; step < 90; ++step) {
+        clock->Advance(milliseconds(step % 9 * 17));
+        if (step % 5 == 0) {
+            // A grab at a frame's exposure start, then an exposure change at
+            // the same time (auto-exposure after the grab): the change applies
+            // to that frame, which is rendering ahead already.
+            const auto next = static_cast<std::uint64_t>(std::floor(ToSeconds(clock->Now()) * 15.0)) + 1;
+            clock->AdvanceTo(camera->FrameTime(next));
+            grab();
+            camera->SetExposure(0.001 * (step % 7) + 0.001, (step / 10) % 4);
+        }
+        if (step % 7 == 3) state->fetch_add(1);
+        grab();
+    }
+    trace.push_back(static_cast<std::int64_t>(camera->Counters().dropped));
+    trace.push_back(static_cast<std::int64_t>(camera->Counters().frames));
+    return trace;
+}
+
+SimPipelinedSource PaintingSource(std::atomic<std::uint64_t>* state) {
+    SimPipelinedSource source;
+    source.prepare = [state](const CameraFrame&) {
+        return SimFrameRendering([state](CameraFrame* frame) {
+            const std::uint64_t now = state->load();
+            Paint(frame, now);
+            return now;
+        });
+    };
+    source.state_version = [state] { return state->load(); };
+    return source;
+}
+
+TEST(SimCameraPipelined, RenderingAheadGivesTheFramesRenderingAtTheGrabGives) {
+    // Given the same world rendered by a plain source (at the grab) and by a
+    // pipelined one (ahead, on the camera's worker)
+    std::atomic<std::uint64_t> plain_state{0};
+    std::atomic<std::uint64_t> pipelined_state{0};
+    VirtualClock plain_clock;
+    VirtualClock pipelined_clock;
+    SimCameraSources plain;
+    plain.Register("sim:front", [&plain_state](CameraFrame* frame) { Paint(frame, plain_state); });
+    SimCameraSources pipelined;
+    pipelined.Register("sim:front", PaintingSource(&pipelined_state));
+    SimCamera plain_camera(&plain, &plain_clock);
+    SimCamera pipelined_camera(&pipelined, &pipelined_clock);
+
+    // When both are grabbed in the same pattern
+    const auto expected = GrabPattern(&plain, &plain_clock, &plain_state, &plain_camera);
+    const auto got = GrabPattern(&pipelined, &pipelined_clock, &pipelined_state, &pipelined_camera);
+
+    // Then every frame is the same bytes, stamps and counts
+    EXPECT_EQ(got, expected);
+    // and the pattern took frames rendered ahead and rendered others again
+    EXPECT_GE(pipelined_camera.frames_rendered_ahead(), 15u);
+    EXPECT_GT(pipelined_camera.renderings_discarded(), 5u);
+    EXPECT_EQ(plain_camera.frames_rendered_ahead(), 0u);
+}
+
+TEST(SimCameraPipelined, TheNextFrameIsRenderedOnTheWorkerWhileTheGrabberWorks) {
+    // Given a pipelined source that notes the thread each rendering ran on
+    std::vector<std::thread::id> render_threads;
+    std::vector<std::thread::id> prepare_threads;
+    SimCameraSources sources;
+    SimPipelinedSource source;
+    source.prepare = [&](const CameraFrame&) {
+        prepare_threads.push_back(std::this_thread::get_id());
+        return SimFrameRendering([&render_threads](CameraFrame* frame) {
+            render_threads.push_back(std::this_thread::get_id());
+            frame->pixels[0] = static_cast<std::uint8_t>(frame->sequence);
+            return std::uint64_t{0};
+        });
+    };
+    source.state_version = [] { return std::uint64_t{0}; };
+    std::vector<std::uint64_t> delivered;
+    source.deliver = [&](const CameraFrame& frame) { delivered.push_back(frame.sequence); };
+    sources.Register("sim:front", source);
+    VirtualClock clock;
+    SimCamera camera(&sources, &clock);
+    ASSERT_TRUE(camera.Configure(Front()).ok());
+    ASSERT_TRUE(camera.Start().ok());
+
+    // When three frames are grabbed on time
+    CameraFrame frame;
+    std::vector<std::uint8_t> first_pixels;
+    for (int i = 1; i <= 3; ++i) {
+        clock.AdvanceTo(camera.FrameTime(static_cast<std::uint64_t>(i)));
+        ASSERT_EQ(camera.Grab(&frame, milliseconds(0)), IoStatus::kOk);
+        EXPECT_EQ(frame.sequence, static_cast<std::uint64_t>(i - 1));
+        EXPECT_EQ(frame.pixels[0], static_cast<std::uint8_t>(i - 1));
+    }
+
+    // Then the first was rendered at the grab and the next two ahead, on
+    // another thread; the world was read on the grabbing thread only
+    EXPECT_EQ(camera.frames_rendered_ahead(), 2u);
+    camera.Stop();
+    ASSERT_EQ(render_threads.size(), 4u);  // the fourth, rendered ahead, is discarded at Stop
+    EXPECT_EQ(render_threads[0], std::this_thread::get_id());
+    EXPECT_NE(render_threads[1], std::this_thread::get_id());
+    for (const auto& id : prepare_threads) EXPECT_EQ(id, std::this_thread::get_id());
+    // and each returned frame was delivered once, in order
+    EXPECT_EQ(delivered, (std::vector<std::uint64_t>{0, 1, 2}));
+    EXPECT_EQ(camera.renderings_discarded(), 1u);
+}
+
+TEST(SimCameraPipelined, AFrameRenderedAheadIsNotReturnedAfterARestart) {
+    std::atomic<std::uint64_t> state{0};
+    SimCameraSources sources;
+    sources.Register("sim:front", PaintingSource(&state));
+    VirtualClock clock;
+    SimCamera camera(&sources, &clock);
+    ASSERT_TRUE(camera.Configure(Front()).ok());
+    ASSERT_TRUE(camera.Start().ok());
+    clock.Advance(milliseconds(70));
+    CameraFrame frame;
+    ASSERT_EQ(camera.Grab(&frame, milliseconds(0)), IoStatus::kOk);
+
+    // When the camera is restarted later, frame 0 is exposed anew
+    camera.Stop();
+    clock.Advance(seconds(3));
+    ASSERT_TRUE(camera.Start().ok());
+    clock.Advance(milliseconds(70));
+    ASSERT_EQ(camera.Grab(&frame, milliseconds(0)), IoStatus::kOk);
+    CameraFrame expected = frame;
+    Paint(&expected, 0);
+    EXPECT_EQ(frame.sequence, 0u);
+    EXPECT_EQ(frame.pixels, expected.pixels);
+    EXPECT_EQ(camera.frames_rendered_ahead(), 0u);
+}
+
+TEST(SimCameraPipelined, ASourceWithoutPrepareIsRefused) {
+    SimCameraSources sources;
+    sources.Register("sim:front", SimPipelinedSource{});
+    VirtualClock clock;
+    SimCamera camera(&sources, &clock);
+    const Status s = camera.Configure(Front());
+    EXPECT_FALSE(s.ok());
+    EXPECT_NE(s.message().find("sim:front"), std::string::npos);
 }
 
 }  // namespace

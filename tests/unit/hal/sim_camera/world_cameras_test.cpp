@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <memory>
+
 #include "hal/sim/camera/world_cameras.hpp"
 #include "hal/sim/sim_camera.hpp"
 #include "hal/sim/virtual_clock.hpp"
@@ -79,6 +82,74 @@ TEST(WorldCameras, TheThreeCamerasStreamViewsOfTheWorld) {
         EXPECT_EQ(truths.back().first, side);
         EXPECT_TRUE(truths.back().second.objects.empty());
     }
+}
+
+TEST(WorldCameras, AFrameRenderedAheadIsTheBytesOfOneRenderedAtTheGrab) {
+    // Given the rover driving past a ball, its front camera streaming
+    World world = GenerateWorld(FlatConfig());
+    world.AddSample(SampleClass::kBall, 23.0, 20.0, 0.0);
+    world.Finalize();
+    auto pose_at = [](MonotonicTime t) { return BasePose(19.5 + ToSeconds(t), 20.0, 0.0); };
+    SimCameraSources sources;
+    ASSERT_TRUE(RegisterWorldCameras(world, RoverCameras(), pose_at, &sources));
+    VirtualClock clock;
+    SimCamera front(&sources, &clock);
+    ASSERT_TRUE(front.Configure(Config("sim:front")));
+    ASSERT_TRUE(front.Start());
+
+    // When frames 0 to 6 are grabbed on time (1 to 6 were rendered ahead)
+    CameraFrame frame;
+    for (std::uint64_t k = 1; k <= 7; ++k) {
+        clock.AdvanceTo(front.FrameTime(k));
+        ASSERT_EQ(front.Grab(&frame, Duration(0)), IoStatus::kOk);
+    }
+    EXPECT_EQ(front.frames_rendered_ahead(), 6u);
+
+    // Then frame 6 is the bytes a renderer of the same world gives at its time
+    auto scene = std::make_shared<const CameraScene>(world);
+    CameraRenderer renderer(scene, RoverCameras()[0]);
+    CameraFrame expected = frame;
+    std::fill(expected.pixels.begin(), expected.pixels.end(), std::uint8_t{0});
+    ASSERT_TRUE(renderer.Render(pose_at(frame.time), &expected));
+    EXPECT_EQ(frame.sequence, 6u);
+    EXPECT_TRUE(frame.pixels == expected.pixels);
+}
+
+TEST(WorldCameras, ASampleCollectedWhileTheNextFrameRendersIsGoneFromIt) {
+    // Given the front camera showing a ball (frame 6, exposed at 0.4 s)
+    World world = GenerateWorld(FlatConfig());
+    const std::uint32_t ball = world.AddSample(SampleClass::kBall, 23.0, 20.0, 0.0);
+    world.Finalize();
+    std::vector<FrameTruth> truths;
+    std::shared_ptr<CameraScene> scene;
+    WorldCameraOptions options;
+    options.truth_sink = [&](const std::string&, const CameraFrame&, const FrameTruth& truth) {
+        truths.push_back(truth);
+    };
+    options.scene_out = &scene;
+    auto pose_at = [](MonotonicTime t) { return BasePose(19.5 + ToSeconds(t), 20.0, 0.0); };
+    SimCameraSources sources;
+    ASSERT_TRUE(RegisterWorldCameras(world, RoverCameras(), pose_at, &sources, options));
+    VirtualClock clock;
+    SimCamera front(&sources, &clock);
+    ASSERT_TRUE(front.Configure(Config("sim:front")));
+    ASSERT_TRUE(front.Start());
+    clock.AdvanceTo(front.FrameTime(7));
+    CameraFrame frame;
+    ASSERT_EQ(front.Grab(&frame, Duration(0)), IoStatus::kOk);
+    ASSERT_EQ(truths.size(), 1u);
+    ASSERT_EQ(truths[0].objects.size(), 1u);
+
+    // When the collector picks the ball up while frame 7 renders ahead
+    scene->SetObjectHidden(ball, true);
+    clock.AdvanceTo(front.FrameTime(8));
+    ASSERT_EQ(front.Grab(&frame, Duration(0)), IoStatus::kOk);
+
+    // Then frame 7 shows the world without it, as a rendering at the grab would
+    EXPECT_EQ(frame.sequence, 7u);
+    ASSERT_EQ(truths.size(), 2u);
+    EXPECT_TRUE(truths[1].objects.empty());
+    EXPECT_EQ(truths[1].time, frame.time);
 }
 
 TEST(WorldCameras, BadCameraListsAreRefusedAndNothingIsRegistered) {
