@@ -991,6 +991,7 @@ void Autonomy::Replanning(MonotonicTime now) {
         }
         if (planned_once_ && !progress_known) return;  // the last path is not being driven yet
     }
+    const bool after_stall = replan_now_;
     replan_now_ = false;
 
     const planning::OccupancyGrid grid = PlanningGridWithBoundary(*latest_raster_);
@@ -1008,12 +1009,29 @@ void Autonomy::Replanning(MonotonicTime now) {
     std::vector<double> ends;
     std::size_t first = replanner_.current();
     if (planned_once_ && progress_known && !sector_end_m_.empty()) {
+        planning::PathRepairStats kept;
         path = planning::DetourObstacles(
             replanner_.configuration_space(),
             Subpath(published_path_, background_drive_.coverage_progress_m, sector_end_m_.front()),
-            replanner_.config().repair);
-        ends.push_back(Length(path));
-        ++first;
+            replanner_.config().repair, &kept);
+        if (kept.unrepaired == 0 || !after_stall) {
+            ends.push_back(Length(path));
+            ++first;
+        } else {
+            // No detour reaches past what the stalls marked: kept, the rest of the sector
+            // would run the rover into it again after every back-off. Its area is planned
+            // again, round the marks, from here. (Only after a stall: a periodic replan that
+            // dropped the sector each time would sweep its start again without end.)
+            log_->Log(hal::LogLevel::kInfo, "planning",
+                      "the sector in progress is blocked past (%.1f, %.1f) m (%d stretches no "
+                      "detour reaches): planned again from here",
+                      position.x(), position.y(), kept.unrepaired);
+            path.clear();
+            replanner_.AbandonCurrentSector();
+            replanner_.Update(grid, boundary_ring_, position, Eigen::Isometry2d::Identity(),
+                              driven_trail_);
+            first = replanner_.current();
+        }
     }
     const auto& plan = replanner_.plan();
     last_sectors_.clear();

@@ -242,6 +242,13 @@ void CoverageReplanner::CompleteCurrentSector() {
     ++current_;
 }
 
+void CoverageReplanner::AbandonCurrentSector() {
+    if (current_ >= plan_.size()) return;
+    plan_.clear();
+    current_ = 0;
+    ++stats_.abandoned_sectors;
+}
+
 std::vector<Point> CoverageReplanner::RemainingWaypoints() const {
     std::vector<Point> out;
     for (std::size_t i = current_; i < plan_.size(); ++i) {

@@ -55,6 +55,7 @@ struct ReplanStats {
     double unreachable_area_m2 = 0.0;  // their area, left out of the plan
     int detours = 0;              // blocked stretches of planned paths driven around, in total
     int unrepaired = 0;           // blocked stretches with no way round, in total
+    int abandoned_sectors = 0;    // sectors in progress dropped by AbandonCurrentSector
     double visited_area_m2 = 0.0;
 };
 
@@ -73,6 +74,13 @@ class CoverageReplanner {
 
     // The robot finished sweeping the current sector: it joins the memory.
     void CompleteCurrentSector();
+    // The rest of the current sector cannot be driven as planned (a stall marked what blocks
+    // it, and no detour reaches past it): the plan is dropped, the sector is not remembered as
+    // swept, and the next Update re-decomposes its area with the rest and plans from the pose.
+    // Its swept part is swept again: a re-cover, never a skip. Without it a stretch no detour
+    // could repair was kept under the robot and driven into the same rock after every back-off
+    // (a simulated mission stalled 190 times at one rock). Done() until that Update.
+    void AbandonCurrentSector();
 
     bool Done() const { return current_ >= plan_.size(); }
     // The plan from the current sector on (plan()[current()] is in progress or next).

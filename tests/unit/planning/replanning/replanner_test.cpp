@@ -119,6 +119,39 @@ TEST(Replanner, NewObstacleKeepsTheSectorInProgressAndNeverResweepsVisitedSector
     EXPECT_GE(CoverageAfter(r, updated), 0.995);
 }
 
+TEST(Replanner, AnAbandonedSectorIsPlannedAgainRoundTheBlockFromTheRobot) {
+    // Given a plan of which two sectors are swept and the third is in progress
+    CoverageReplanner r(Config());
+    r.Update(Field(false), std::nullopt, {2, 2});
+    for (int k = 0; k < 2; ++k) r.CompleteCurrentSector();
+    const PlannedSector in_progress = r.plan()[r.current()];
+    ASSERT_GE(in_progress.sweep.size(), 4u);
+    // When the robot stalls halfway along its sweep, a block is marked ahead of it across the
+    // sweep, and the sector is abandoned
+    const std::size_t half = in_progress.sweep.size() / 2;
+    const Point stall = in_progress.sweep[half];
+    const Point ahead = stall + 1.5 * (in_progress.sweep[half + 1] - stall).normalized();
+    OccupancyGrid blocked = Field(false);
+    const Point cell = (ahead - blocked.origin_m) / blocked.resolution_m;
+    cv::circle(blocked.free, cv::Point(static_cast<int>(cell.x()), static_cast<int>(cell.y())), 12,
+               cv::Scalar(0), cv::FILLED);
+    r.AbandonCurrentSector();
+    EXPECT_TRUE(r.Done());  // until the next update
+    r.Update(blocked, std::nullopt, stall);
+    // Then nothing of the old sector is kept: the new plan starts where the robot is
+    ASSERT_FALSE(r.Done());
+    EXPECT_NE(r.plan()[0].sweep, in_progress.sweep);
+    const Point first = r.plan()[0].transit.empty() ? r.plan()[0].sweep.front()
+                                                    : r.plan()[0].transit.front();
+    EXPECT_LT((first - stall).norm(), 2.5);
+    EXPECT_EQ(r.stats().abandoned_sectors, 1);
+    // it is not counted as swept, and no sweep runs through the swept two
+    EXPECT_EQ(r.visited().size(), 2u);
+    EXPECT_TRUE(NoSweepThrough(r, r.visited(), 0, 0.3));
+    // and the swept sectors and the new plan still cover the field round the block
+    EXPECT_GE(CoverageAfter(r, blocked), 0.99);
+}
+
 TEST(Replanner, ReplanningRepeatedlyUntilDoneCoversEverything) {
     CoverageReplanner r(Config());
     r.Update(Field(false), std::nullopt, {2, 2});
