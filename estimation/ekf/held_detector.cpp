@@ -11,6 +11,7 @@ void HeldDetector::Reset() {
     inertial_speed_m_s_ = smoothed_speed_m_s_ = 0.0;
     held_ = false;
     held_direction_ = 0.0;
+    window_direction_ = 0.0;
 }
 
 void HeldDetector::Push(const Sample& s) {
@@ -31,6 +32,16 @@ void HeldDetector::AddWheelSpeed(double speed_m_s) {
         held_ = false;  // stopped or backing off: nothing holds a rover that leaves the obstacle
         count_ = 0;     // the window held the spinning wheels' speed: start it again
         have_time_ = false;
+    }
+    if (std::abs(speed_m_s) >= params_.release_wheel_speed_m_s) {
+        const double direction = speed_m_s > 0.0 ? 1.0 : -1.0;
+        if (window_direction_ != 0.0 && direction != window_direction_) {
+            // A reversal: what the wheels lost going the other way is no speed the rover
+            // failed to gain this way, so the window starts again.
+            count_ = 0;
+            have_time_ = false;
+        }
+        window_direction_ = direction;
     }
 }
 
@@ -67,12 +78,15 @@ void HeldDetector::AddAcceleration(double forward_m_s2, MonotonicTime t) {
     const double missing_m_s = direction * ((smoothed_wheels_m_s_ - then.smoothed_wheels_m_s) -
                                             (smoothed_speed_m_s_ - then.smoothed_speed_m_s));
     const double threshold_m_s = params_.speed_mismatch_fraction * std::abs(wheels_now);
+    // A lurch free is the rover itself gaining speed the wheels' way, not the wheels
+    // spinning down while it stands (that difference has the same sign).
+    const double gained_m_s = held_direction_ * (smoothed_speed_m_s_ - then.smoothed_speed_m_s);
     if (!held_ && missing_m_s >= threshold_m_s) {
         held_ = true;
         held_direction_ = direction;
         ++holds_;
         count_ = 1;  // the stop is judged; a lurch free is judged from here on
-    } else if (held_ && missing_m_s <= -threshold_m_s) {
+    } else if (held_ && missing_m_s <= -threshold_m_s && gained_m_s >= threshold_m_s) {
         held_ = false;
         ++lurches_free_;
         count_ = 1;

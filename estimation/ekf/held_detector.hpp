@@ -14,7 +14,15 @@
 //   - the wheels stop, or turn the other way (the rover backs off: a held rover
 //     is free once the wheels leave the obstacle), or
 //   - the accelerometer feels the rover lurch free: it gains, within the
-//     window, that much speed the wheels did not.
+//     window, that much speed the wheels did not (the rover's own gain: wheels
+//     spinning down while the rover stands lose speed it did not, which is the
+//     same difference; in a simulated nsrrc mission that released the hold
+//     about 0.5 s after the wheels were told to stop, and the odometry then
+//     drove on with them, 0.46 m into the rock where it was traced).
+// A window never spans a reversal of the wheels: a back-off judged against
+// the forward speed the wheels had just lost is a rover "held" going
+// backwards, and the back-off was lost from the odometry (in that mission a
+// hold began within 6 s of 11 of the 12 back-offs, each 1 m or more).
 // The accelerometer's speed is an integral, already smooth for a real rover,
 // whose speed cannot jump; smoothing_time_constant_s > 0 low-passes it (and the
 // wheels' alike) for a vehicle that can: the simulator's rover scraping along
@@ -82,6 +90,7 @@ class HeldDetector {
     double wheel_speed_m_s_ = 0.0;
     bool held_ = false;
     double held_direction_ = 0.0;  // sign of the wheels' speed when the rover was stopped
+    double window_direction_ = 0.0;  // sign of the wheels' last speed above the release speed
     std::uint64_t holds_ = 0;
     std::uint64_t lurches_free_ = 0;
 };

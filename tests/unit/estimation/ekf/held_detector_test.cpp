@@ -88,6 +88,58 @@ TEST(HeldDetector, BackingOffOrStoppingReleases) {
     EXPECT_FALSE(e.held());
 }
 
+TEST(HeldDetector, WheelsSpinningDownAgainstARockStayHeldAndTheBackOffIsFree) {
+    // Given a rover at 1.9 m/s stopped by a rock at t = 2 s, whose wheels are told to stop at
+    // t = 4 s and spin down at 1.3 m/s^2 (the motors' own ramp) while the rock holds it, then
+    // back off from t = 6 s at 0.3 m/s, reached at 1 m/s^2, the rover going with them
+    HeldDetector d;
+    std::mt19937 rng(7);
+    const Motion stall{
+        [](double t) {
+            return t < 2.0 ? 1.9 : t < 6.0 ? 0.0 : -std::min(0.3, 1.0 * (t - 6.0));
+        },
+        [](double t) {
+            return t < 4.0 ? 1.9
+                   : t < 6.0 ? std::max(0.0, 1.9 - 1.3 * (t - 4.0))
+                             : -std::min(0.3, 1.0 * (t - 6.0));
+        }};
+    Feed(&d, stall, 0.0, 3.9, &rng);
+    ASSERT_TRUE(d.held());
+    // When the wheels spin down with the rover still at the rock
+    Feed(&d, stall, 3.9, 1.3, &rng);
+    // Then it is still held (a slowing wheel is not a rover that lurched free), so the
+    // odometry does not take the spinning down for motion,
+    EXPECT_TRUE(d.held());
+    EXPECT_EQ(d.lurches_free(), 0u);
+    // it is free once they stop,
+    Feed(&d, stall, 5.2, 0.8, &rng);
+    EXPECT_FALSE(d.held());
+    // and the back-off that follows is not taken for a rover held behind.
+    Feed(&d, stall, 6.0, 4.0, &rng);
+    EXPECT_FALSE(d.held());
+    EXPECT_EQ(d.holds(), 1u);
+}
+
+TEST(HeldDetector, AReversalIsNotJudgedAgainstTheWheelsBeforeIt) {
+    // Given a held rover whose wheels are released turning forward at 0.9 m/s (the rover
+    // freed by the wheels slowing) and then reversed within the window to 0.3 m/s back,
+    // the rover standing until the reversal and going back with the wheels after it
+    HeldDetector d;
+    std::mt19937 rng(8);
+    const Motion wedge{
+        [](double t) { return t < 1.0 ? 1.0 : t < 3.2 ? 0.0 : -std::min(0.3, 2.0 * (t - 3.2)); },
+        [](double t) {
+            return t < 3.0 ? 0.9 : t < 3.2 ? 0.9 - 4.5 * (t - 3.0) : -std::min(0.3, 2.0 * (t - 3.2));
+        }};
+    Feed(&d, wedge, 0.0, 3.0, &rng);
+    ASSERT_TRUE(d.held());
+    // When the wheels reverse and the rover backs away with them
+    Feed(&d, wedge, 3.0, 3.0, &rng);
+    // Then the reversal releases it and no new hold is taken from the forward wheels' speed
+    EXPECT_FALSE(d.held());
+    EXPECT_EQ(d.holds(), 1u);
+}
+
 TEST(HeldDetector, RoverThatLurchesFreeIsReleased) {
     // Given a held rover (stopped at t = 2 s, wheels at 1.2 m/s)
     HeldDetector d;
