@@ -81,7 +81,32 @@ TEST(MissionRun, RoverStoppedByARockTheMapCannotSeeBacksOffAndDrivesRoundIt) {
     EXPECT_GE(ReportNumber(report, "coverage_pct"), 90.0) << "and drove on round it";
     EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0);
     EXPECT_LT(ReportNumber(report, "ate_mean_m"), 0.6) << "spinning wheels did not drag the pose";
+    // Before the held detector judged a lurch free by the rover's own gain and never across a
+    // reversal, each back-off was taken for a second hold and lost from the odometry: 1.8 m.
+    EXPECT_LT(ReportNumber(report, "ate_max_m"), 0.6) << "and backing off moved the pose back";
     EXPECT_LT(ReportNumber(report, "mission_s"), 150.0);
+}
+
+// Seed 5 stops the rover twice at one rock with the rest of its sector beyond it, where no
+// detour reaches. Before the sector was planned again round the stall marks, the kept rest of
+// it ran the rover into the rock after every back-off: 190 stalls there, until the time ran out.
+TEST(MissionRun, ASectorNoDetourGetsPastIsPlannedAgainRoundTheRock) {
+    const auto dir = std::filesystem::temp_directory_path() / "forager-mission-low-rocks-5";
+    std::filesystem::remove_all(dir);
+    const Result r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
+                                "/config/rover.yaml --hal sim --world " + FORAGER_SOURCE_DIR +
+                                "/tests/integration/mission/mission_run/low_rocks.yaml "
+                                "--seed 5 --duration-s 600 --no-cameras --quiet --out " +
+                                dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string report = ReadWholeFile(dir / "report.json");
+    ASSERT_FALSE(report.empty()) << r.output;
+
+    EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
+    EXPECT_LE(ReportNumber(report, "stalls"), 8.0) << "the rover did not keep hitting one rock";
+    EXPECT_GE(ReportNumber(report, "coverage_pct"), 90.0);
+    EXPECT_LT(ReportNumber(report, "home_distance_m"), 1.0);
+    EXPECT_LT(ReportNumber(report, "mission_s"), 250.0);
 }
 
 // Time of the first mission event whose reason starts with `reason` (report.json's
