@@ -2,8 +2,9 @@
 // CPU time that simulated devices spend inside a rover task's call (a
 // SimCamera rendering the frame the task grabs, say). That work is the
 // hardware's on the rover, not the task's, so the virtual executor takes it
-// out of the task's measured execution time. Per thread; the sim backend is
-// single-threaded.
+// out of the task's measured execution time. Per thread: the rover's tasks and
+// the sim backend share one thread (the cameras' own render threads are no
+// task's time at all).
 
 #include "hal/time.hpp"
 
