@@ -241,8 +241,8 @@ std::vector<std::int64_t> GrabPattern(SimCameraSources* sources, VirtualClock* c
         clock->Advance(milliseconds(step % 9 * 17));
         if (step % 5 == 0) {
             // A grab at a frame's exposure start, then an exposure change at
-            // the same time (auto-exposure after the grab): the change applies
-            // to that frame, which is rendering ahead already.
+            // the same time (as an auto-exposure step after the grab would
+            // make): it applies to that frame, which is rendering ahead already.
             const auto next = static_cast<std::uint64_t>(std::floor(ToSeconds(clock->Now()) * 15.0)) + 1;
             clock->AdvanceTo(camera->FrameTime(next));
             grab();
