@@ -59,21 +59,29 @@ TEST(MissionRun, TinyWorldIsCoveredAndTheRoverComesHome) {
     EXPECT_EQ(ReadWholeFile(dir / "drivability.pgm").rfind("P5", 0), 0u);
 }
 
+// report.json of a mission on low_rocks (below; no cameras) with `options` added, run in its
+// own folder under the temporary directory; empty, with a failure recorded, when it fails.
+std::string RunLowRocks(const std::string& folder, const std::string& options) {
+    const auto dir = std::filesystem::temp_directory_path() / folder;
+    std::filesystem::remove_all(dir);
+    const Result r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
+                                "/config/rover.yaml --hal sim --world " + FORAGER_SOURCE_DIR +
+                                "/tests/integration/mission/mission_run/low_rocks.yaml " +
+                                options + "--no-cameras --quiet --out " + dir.string());
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const std::string report = ReadWholeFile(dir / "report.json");
+    EXPECT_FALSE(report.empty()) << r.output;
+    return report;
+}
+
 // Rocks just under the lidar's obstacle threshold stop the rover where the map
 // says it can drive. Before the stall watch judged progress against the
 // commanded distance, the spinning wheels pushed the map pose back and forth by
 // more than the old 0.3 m anchor and the rover stood at the first rock for
 // 77 s: 65 % coverage, home missed by 4.7 m.
 TEST(MissionRun, RoverStoppedByARockTheMapCannotSeeBacksOffAndDrivesRoundIt) {
-    const auto dir = std::filesystem::temp_directory_path() / "forager-mission-low-rocks";
-    std::filesystem::remove_all(dir);
-    const Result r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
-                                "/config/rover.yaml --hal sim --world " + FORAGER_SOURCE_DIR +
-                                "/tests/integration/mission/mission_run/low_rocks.yaml "
-                                "--no-cameras --quiet --out " + dir.string());
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    const std::string report = ReadWholeFile(dir / "report.json");
-    ASSERT_FALSE(report.empty()) << r.output;
+    const std::string report = RunLowRocks("forager-mission-low-rocks", "");
+    ASSERT_FALSE(report.empty());
 
     EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
     EXPECT_GE(ReportNumber(report, "stalls"), 1.0) << "the rover ran into a rock";
@@ -91,16 +99,9 @@ TEST(MissionRun, RoverStoppedByARockTheMapCannotSeeBacksOffAndDrivesRoundIt) {
 // detour reaches. Before the sector was planned again round the stall marks, the kept rest of
 // it ran the rover into the rock after every back-off: 190 stalls there, until the time ran out.
 TEST(MissionRun, ASectorNoDetourGetsPastIsPlannedAgainRoundTheRock) {
-    const auto dir = std::filesystem::temp_directory_path() / "forager-mission-low-rocks-5";
-    std::filesystem::remove_all(dir);
-    const Result r = RunForager(std::string("run --config ") + FORAGER_SOURCE_DIR +
-                                "/config/rover.yaml --hal sim --world " + FORAGER_SOURCE_DIR +
-                                "/tests/integration/mission/mission_run/low_rocks.yaml "
-                                "--seed 5 --duration-s 600 --no-cameras --quiet --out " +
-                                dir.string());
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    const std::string report = ReadWholeFile(dir / "report.json");
-    ASSERT_FALSE(report.empty()) << r.output;
+    const std::string report =
+        RunLowRocks("forager-mission-low-rocks-5", "--seed 5 --duration-s 600 ");
+    ASSERT_FALSE(report.empty());
 
     EXPECT_EQ(ReportText(report, "final_state"), "done") << report;
     EXPECT_LE(ReportNumber(report, "stalls"), 8.0) << "the rover did not keep hitting one rock";
